@@ -228,7 +228,7 @@ fn ensure_run(spec: &RunSpec, opts: &FigureOptions) -> Result<RunRecord, String>
     let reused = reusable(&dir, &scenario);
     if !reused {
         if opts.progress {
-            eprintln!(
+            tracing::info!(
                 "figures: running {} ({}{})",
                 spec.name,
                 spec.file,
@@ -254,7 +254,7 @@ fn ensure_run(spec: &RunSpec, opts: &FigureOptions) -> Result<RunRecord, String>
             ));
         }
     } else if opts.progress {
-        eprintln!("figures: reusing {}", dir.display());
+        tracing::info!("figures: reusing {}", dir.display());
     }
     let summary = read_summary(&dir).unwrap_or_default();
     Ok(RunRecord {

@@ -30,3 +30,15 @@ pub mod tissue;
 
 /// The version of cedem, recorded in every output.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// The git commit cedem was built from (`unknown` outside a git checkout),
+/// recorded in every output beside [`VERSION`].
+pub const GIT_COMMIT: &str = env!("CEDEM_GIT_COMMIT");
+
+/// `VERSION (commit GIT_COMMIT)`, what `cedem --version` prints.
+pub const LONG_VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (commit ",
+    env!("CEDEM_GIT_COMMIT"),
+    ")"
+);

@@ -11,10 +11,18 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// CeDEM: a 2D cellular discrete element model of proliferating tissue.
 #[derive(Parser)]
-#[command(name = "cedem", version = cedem::VERSION, about)]
+#[command(name = "cedem", version = cedem::LONG_VERSION, about)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Messages to show: error, warn, info, debug or trace, or a filter such
+    /// as `cedem=debug` (default: info, or RUST_LOG when set).
+    #[arg(long, global = true, value_name = "LEVEL")]
+    log_level: Option<String>,
+    /// No progress bar and no messages below warnings (results and errors
+    /// are still printed).
+    #[arg(long, global = true)]
+    quiet: bool,
 }
 
 #[derive(Subcommand)]
@@ -38,9 +46,6 @@ enum Command {
         /// Overwrite an existing run in the output directory.
         #[arg(long)]
         force: bool,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
     },
     /// Time the step on a confluent tissue of about N beads (no division);
     /// prints one JSON line.
@@ -84,9 +89,12 @@ enum Command {
         /// Worker threads (default: all cores); any count gives the same bits.
         #[arg(long, default_value_t = 0)]
         threads: usize,
-        /// No progress bar.
+    },
+    /// List every scenario key with its meaning, unit, default and allowed values.
+    Keys {
+        /// As the Markdown tables of docs/guide.md.
         #[arg(long)]
-        quiet: bool,
+        markdown: bool,
     },
     /// Validate a scenario without running it.
     Check {
@@ -156,14 +164,16 @@ enum Command {
         /// Worker threads per run (default: all cores).
         #[arg(long, default_value_t = 0)]
         threads: usize,
-        /// No progress output.
-        #[arg(long)]
-        quiet: bool,
     },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = init_logging(cli.log_level.as_deref(), cli.quiet) {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
+    let quiet = cli.quiet;
     match cli.command {
         Command::Bench {
             beads,
@@ -199,7 +209,7 @@ fn main() -> ExitCode {
             };
             match cedem::export::export_lammps(&base, beads, steps, table_intervals, &lammps) {
                 Ok(e) => {
-                    eprintln!(
+                    tracing::info!(
                         "exported {} beads, {} cells, {} bonds to {}",
                         e.beads,
                         e.cells,
@@ -213,6 +223,14 @@ fn main() -> ExitCode {
                     ExitCode::from(1)
                 }
             }
+        }
+        Command::Keys { markdown } => {
+            if markdown {
+                print!("{}", cedem::config::keys::markdown());
+            } else {
+                print!("{}", cedem::config::keys::plain());
+            }
+            ExitCode::SUCCESS
         }
         Command::Check {
             scenario,
@@ -229,7 +247,7 @@ fn main() -> ExitCode {
                         }
                     }
                 }
-                eprintln!("{}: ok", scenario.display());
+                tracing::info!("{}: ok", scenario.display());
                 ExitCode::SUCCESS
             }
             Err(code) => code,
@@ -241,7 +259,6 @@ fn main() -> ExitCode {
             seed,
             threads,
             force,
-            quiet,
         } => {
             if let Some(seed) = seed {
                 set.push(format!("run.seed={seed}"));
@@ -268,7 +285,7 @@ fn main() -> ExitCode {
             match runner::run(s, &opts) {
                 Ok(report) => {
                     let sum = &report.summary;
-                    eprintln!(
+                    tracing::info!(
                         "{}: {} at t = {:.4}, {} cells, coverage {:.3}, {:.3e} bead-steps/s; outputs in {}",
                         scenario.display(),
                         sum["status"].as_str().unwrap_or(""),
@@ -300,11 +317,7 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Command::Resume {
-            dir,
-            threads,
-            quiet,
-        } => {
+        Command::Resume { dir, threads } => {
             let stop = Arc::new(AtomicBool::new(false));
             {
                 let stop = stop.clone();
@@ -320,7 +333,7 @@ fn main() -> ExitCode {
             match runner::resume(&opts) {
                 Ok(report) => {
                     let sum = &report.summary;
-                    eprintln!(
+                    tracing::info!(
                         "{}: resumed from step {}; {} at t = {:.4}, {} cells, coverage {:.3}, {:.3e} bead-steps/s",
                         dir.display(),
                         sum["resumed_from_step"],
@@ -371,7 +384,7 @@ fn main() -> ExitCode {
             };
             match cedem::analysis::analyze::analyze(&dir, &out, &opts) {
                 Ok(s) => {
-                    eprintln!(
+                    tracing::info!(
                         "{}: frame {} (t = {}) analysed into {}",
                         dir.display(),
                         s["frame"],
@@ -407,7 +420,7 @@ fn main() -> ExitCode {
             };
             match cedem::analysis::render::render(&dir, &out, &opts) {
                 Ok(files) => {
-                    eprintln!(
+                    tracing::info!(
                         "{}: {} files in {}",
                         dir.display(),
                         files.len(),
@@ -426,7 +439,6 @@ fn main() -> ExitCode {
             quick,
             scenarios,
             threads,
-            quiet,
         } => {
             let stop = Arc::new(AtomicBool::new(false));
             {
@@ -447,7 +459,7 @@ fn main() -> ExitCode {
             };
             match cedem::figures::figures(&opts) {
                 Ok(report) => {
-                    eprintln!("figures: done; see {}", report.display());
+                    tracing::info!("figures: done; see {}", report.display());
                     ExitCode::SUCCESS
                 }
                 Err(e) => {
@@ -457,6 +469,36 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// Sends `tracing` messages to stderr: the level from `--log-level`, else
+/// `warn` with `--quiet`, else `RUST_LOG`, else `info`.
+fn init_logging(level: Option<&str>, quiet: bool) -> Result<(), String> {
+    use tracing_subscriber::EnvFilter;
+    let filter = match level {
+        Some(l)
+            if !l.contains(['=', ','])
+                && l != "off"
+                && l.parse::<tracing::Level>().is_err() =>
+        {
+            return Err(format!(
+                "--log-level {l}: not a level; give error, warn, info, debug, trace or off, or a filter such as cedem=debug"
+            ));
+        }
+        Some(l) => EnvFilter::try_new(l).map_err(|e| {
+            format!("--log-level {l}: {e}; give error, warn, info, debug, trace or a filter such as cedem=debug")
+        })?,
+        None if quiet => EnvFilter::new("warn"),
+        None => EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info")),
+    };
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        .without_time()
+        .init();
+    Ok(())
 }
 
 /// The scenario behind `bench` and `export`: the given file, or the defaults.

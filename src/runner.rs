@@ -157,6 +157,15 @@ fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<
     }
     // Resumable from the start.
     s.checkpoint(Status::Running, checkpoint::FILE_NAME)?;
+    tracing::info!(
+        "running {}: {} cells, {} beads, {} steps of dt = {} on {threads} threads, seed {}",
+        opts.out.display(),
+        s.sim.n_cells(),
+        s.sim.tissue.n_beads(),
+        s.sim.total_steps,
+        s.sim.scenario.run.dt,
+        s.sim.scenario.run.seed
+    );
     let ran = s.drive()?;
     s.finish(ran, threads, None)
 }
@@ -186,8 +195,8 @@ fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeErr
         )));
     }
     if ck.written_by != crate::VERSION {
-        eprintln!(
-            "warning: {} was written by cedem {}, this is cedem {}: the continuation is only \
+        tracing::warn!(
+            "{} was written by cedem {}, this is cedem {}: the continuation is only \
              bit-identical if the physics did not change between them",
             path.display(),
             ck.written_by,
@@ -352,6 +361,9 @@ impl<'a> Session<'a> {
         let per_output = self.sim.steps_per_output;
         let per_checkpoint = self.sim.steps_per_checkpoint();
         let bar = progress_bar(self.opts.progress, total);
+        // Without a terminal for the bar, a message at every tenth of the run.
+        let tenth = (total / 10).max(1);
+        let mut next_note = self.sim.tissue.step / tenth * tenth + tenth;
         let started = Instant::now();
         let mut bead_steps: f64 = 0.0;
         let mut outcome = Outcome::Completed;
@@ -372,6 +384,14 @@ impl<'a> Session<'a> {
                 self.record()?;
                 self.schedule.frames += 1;
                 self.schedule.last_frame_step = step;
+                tracing::debug!(
+                    "frame {} at t = {:.4}: {} cells, {} beads, {} divisions so far",
+                    self.schedule.frames - 1,
+                    self.sim.tissue.time,
+                    self.sim.n_cells(),
+                    self.sim.tissue.n_beads(),
+                    self.sim.stats.divisions
+                );
                 if self.schedule.confluence_time.is_none() && self.last_frame_confluent() {
                     self.schedule.confluence_time = Some(self.sim.tissue.time);
                     if self.sim.scenario.run.stop_at_confluence {
@@ -385,6 +405,17 @@ impl<'a> Session<'a> {
                 && step < total
             {
                 self.checkpoint(Status::Running, checkpoint::FILE_NAME)?;
+                tracing::debug!("checkpoint at step {step}");
+            }
+            if bar.is_none() && step >= next_note {
+                next_note += tenth;
+                tracing::info!(
+                    "{:3.0}%  t = {:.4}  {} cells  {:.2e} bead-steps/s",
+                    100.0 * step as f64 / total as f64,
+                    self.sim.tissue.time,
+                    self.sim.n_cells(),
+                    bead_steps / started.elapsed().as_secs_f64().max(1e-9)
+                );
             }
             if let Some(bar) = &bar
                 && last_bar.elapsed().as_millis() > 200
@@ -519,6 +550,7 @@ impl<'a> Session<'a> {
         let wall = ran.wall;
         let summary = json!({
             "version": crate::VERSION,
+            "commit": crate::GIT_COMMIT,
             "description": scenario.description,
             "status": status,
             "message": message,

@@ -337,10 +337,56 @@ fn bad_input_gives_status_2_with_file_line_and_key() {
 }
 
 #[test]
-fn version_is_printed() {
+fn version_is_printed_with_the_commit() {
     let o = cedem(&["--version"]);
     assert!(o.status.success());
-    assert!(String::from_utf8_lossy(&o.stdout).contains(env!("CARGO_PKG_VERSION")));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains(env!("CARGO_PKG_VERSION")), "{text}");
+    assert!(text.contains(&format!("(commit {})", cedem::GIT_COMMIT)), "{text}");
+    // Built from this checkout, the commit is known: git's HEAD.
+    if let Ok(head) = Command::new("git").args(["rev-parse", "HEAD"]).output()
+        && head.status.success()
+    {
+        let head = String::from_utf8_lossy(&head.stdout);
+        assert!(head.starts_with(cedem::GIT_COMMIT), "{head} vs {}", cedem::GIT_COMMIT);
+    }
+}
+
+#[test]
+fn log_level_and_quiet_choose_the_messages() {
+    let out = scratch("log");
+    let o = out.to_str().unwrap();
+    let brief = ["--set", "run.duration=0.05", "--set", "run.output_interval=0.01"];
+    let run = |extra: &[&str]| {
+        let mut args = vec!["run", "scenarios/filament-parallel.toml", "--out", o, "--force"];
+        args.extend_from_slice(&brief);
+        args.extend_from_slice(extra);
+        let r = cedem(&args);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        String::from_utf8_lossy(&r.stderr).to_string()
+    };
+    let info = run(&[]);
+    assert!(info.contains("completed at t = 0.0500"), "{info}");
+    assert!(!info.contains("DEBUG"), "{info}");
+    let debug = run(&["--log-level", "debug"]);
+    assert!(debug.contains("frame 5 at t = 0.0500"), "{debug}");
+    let quiet = run(&["--quiet"]);
+    assert!(quiet.trim().is_empty(), "--quiet printed: {quiet}");
+    let bad = cedem(&["check", "scenarios/mixture.toml", "--log-level", "loud"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--log-level loud"));
+}
+
+#[test]
+fn keys_lists_every_scenario_key() {
+    let o = cedem(&["keys"]);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    for k in cedem::config::keys::KEYS {
+        assert!(text.contains(k.key), "cedem keys lacks {}", k.key);
+    }
+    let md = cedem(&["keys", "--markdown"]);
+    assert_eq!(String::from_utf8_lossy(&md.stdout), cedem::config::keys::markdown());
 }
 
 #[test]

@@ -1,7 +1,8 @@
 //! Scenario files: the schema ([`scenario`]), loading with `--set` overrides
 //! and errors that point at file, line and key ([`load`]), and validation of
-//! ranges ([`validate`]).
+//! ranges ([`validate`]); every key's meaning, unit and range ([`keys`]).
 
+pub mod keys;
 pub mod load;
 pub mod scenario;
 pub mod validate;

@@ -129,7 +129,7 @@ pub struct Mechanics {
     pub drag: f64,
     /// Beads per ring `N_b` (constant; restored at division).
     pub beads_per_cell: usize,
-    /// Bending stiffness `κ` [force·length]: energy `(κ/2) Σ |x_{i−1} − 2x_i + x_{i+1}|² / l0²`.
+    /// Bending stiffness `κ` [force/length]: energy `(κ/2) Σ |x_{i−1} − 2x_i + x_{i+1}|²`.
     /// 0 switches it off.
     pub bending: f64,
     /// Bond damping `c` [force·time/length]: `−c ((v_i − v_j)·d̂) d̂` along each bond. 0 = off.

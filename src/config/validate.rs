@@ -243,6 +243,12 @@ pub fn validate(s: &Scenario) -> Vec<Problem> {
             format!("jitter is a fraction in [0, 1], got {}", ini.jitter),
         );
     }
+    if !ini.direction.is_finite() {
+        c.fail(
+            "initial.direction",
+            format!("must be a finite angle in degrees, got {}", ini.direction),
+        );
+    }
     if let Some(p) = ini.position
         && !(p[0].is_finite() && p[1].is_finite())
     {

@@ -140,7 +140,7 @@ impl Trajectory {
         for t in &model.types {
             type_name(&t.name, path)?;
         }
-        let application = format!("cedem {}", crate::VERSION);
+        let application = format!("cedem {}", crate::LONG_VERSION);
         let file = GsdFile::create(path, &application, SCHEMA.0, SCHEMA.1).map_err(|e| {
             format!(
                 "cannot create GSD trajectory {}: {}",

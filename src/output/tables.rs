@@ -31,7 +31,7 @@ pub fn scenario_toml(s: &Scenario) -> Result<String, String> {
     Ok(format!(
         "# Resolved scenario written by cedem {} (seed {}): every default filled in, overrides applied.\n\
          # `cedem run` accepts this file as it is.\n\n{body}",
-        crate::VERSION,
+        crate::LONG_VERSION,
         s.run.seed
     ))
 }
