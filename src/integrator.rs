@@ -38,6 +38,61 @@ pub fn drift(pos: &mut [DVec2], vel: &[DVec2], dt: f64) -> f64 {
         )
 }
 
+/// What [`kick_drift`] found.
+#[derive(Debug, Clone, Copy)]
+pub struct Drifted {
+    /// Largest squared displacement of the drift (NaN if a position became
+    /// non-finite).
+    pub max_d2: f64,
+    /// Whether some bead is now more than `sqrt(limit2)` from its reference
+    /// position (the neighbour list needs a rebuild).
+    pub beyond: bool,
+}
+
+/// The opening half kick and the drift in one pass: `v += h F`,
+/// `x += dt v`, with the largest displacement and whether a bead moved
+/// farther than `sqrt(limit2)` from `reference` (same bits as [`kick`] then
+/// [`drift`]). `reference` of another length counts as moved.
+pub fn kick_drift(
+    pos: &mut [DVec2],
+    vel: &mut [DVec2],
+    force: &[DVec2],
+    h: f64,
+    dt: f64,
+    reference: &[DVec2],
+    limit2: f64,
+) -> Drifted {
+    let same = reference.len() == pos.len();
+    let (max_d2, beyond) = pos
+        .par_iter_mut()
+        .zip(vel.par_iter_mut())
+        .zip(force.par_iter())
+        .enumerate()
+        .map(|(i, ((x, v), f))| {
+            *v += *f * h;
+            let d = *v * dt;
+            *x += d;
+            let d2 = d.length_squared();
+            let moved = same && (*x - reference[i]).length_squared() > limit2;
+            (if d2.is_finite() { d2 } else { f64::NAN }, moved)
+        })
+        .reduce(
+            || (0.0, false),
+            |a, b| {
+                let m = if a.0.is_nan() || b.0.is_nan() {
+                    f64::NAN
+                } else {
+                    a.0.max(b.0)
+                };
+                (m, a.1 || b.1)
+            },
+        );
+    Drifted {
+        max_d2,
+        beyond: beyond || !same,
+    }
+}
+
 /// Undoes a drift, for keeping the last good state after a blow-up.
 pub fn undo_drift(pos: &mut [DVec2], vel: &[DVec2], dt: f64) {
     pos.par_iter_mut()
@@ -64,6 +119,26 @@ mod tests {
         }
         let e = 0.5 * m * v[0].length_squared() + 0.5 * k * x[0].length_squared();
         assert!((e - 50.0).abs() < 50.0 * 1e-4, "{e}");
+    }
+
+    #[test]
+    fn kick_drift_is_kick_then_drift() {
+        let f: Vec<DVec2> = (0..50)
+            .map(|i| DVec2::new(i as f64 * 0.3, -0.1 * i as f64))
+            .collect();
+        let x0: Vec<DVec2> = (0..50).map(|i| DVec2::new(0.01 * i as f64, 1.0)).collect();
+        let v0: Vec<DVec2> = (0..50).map(|i| DVec2::new(0.5, 0.02 * i as f64)).collect();
+        let (mut xa, mut va) = (x0.clone(), v0.clone());
+        kick(&mut va, &f, 0.25);
+        let want = drift(&mut xa, &va, 0.1);
+        let (mut xb, mut vb) = (x0.clone(), v0.clone());
+        let got = kick_drift(&mut xb, &mut vb, &f, 0.25, 0.1, &x0, 0.1);
+        assert_eq!((xa, va), (xb.clone(), vb.clone()));
+        assert_eq!(got.max_d2, want);
+        assert!(got.beyond, "bead 49 moved {} ", (xb[49] - x0[49]).length());
+        let (mut xc, mut vc) = (x0.clone(), v0.clone());
+        assert!(!kick_drift(&mut xc, &mut vc, &f, 0.25, 0.1, &x0, 1e9).beyond);
+        assert!(kick_drift(&mut xc, &mut vc, &f, 0.25, 0.1, &x0[1..], 1e9).beyond);
     }
 
     #[test]

@@ -553,6 +553,24 @@ fn bench(base: &Scenario, beads: usize, steps: u64, threads: usize) -> Result<St
             friction: false,
         });
         let bare = time_steps(&mut sim, steps, warm)?;
+        let n = sim.tissue.n_beads();
+        let entries: usize = (0..n).map(|i| sim.neighbours.of(i).len()).sum();
+        let rc2 = sim.model.contact_range().powi(2);
+        let in_range: usize = (0..n)
+            .map(|i| {
+                sim.neighbours
+                    .of(i)
+                    .iter()
+                    .filter(|&&j| {
+                        let d = sim
+                            .model
+                            .domain
+                            .delta(sim.tissue.pos[i], sim.tissue.pos[j as usize]);
+                        d.length_squared() < rc2
+                    })
+                    .count()
+            })
+            .sum();
         let line = serde_json::json!({
             "beads": sim.tissue.n_beads(),
             "cells": sim.n_cells(),
@@ -563,6 +581,8 @@ fn bench(base: &Scenario, beads: usize, steps: u64, threads: usize) -> Result<St
             "without_friction_pressure": bare,
             "peak_rss_bytes": peak_rss_bytes(),
             "neighbour_rebuilds": sim.neighbours.rebuilds,
+            "list_entries_per_bead": entries as f64 / n as f64,
+            "pairs_in_range_per_bead": in_range as f64 / n as f64,
             "version": cedem::VERSION,
         });
         Ok(line.to_string())

@@ -237,13 +237,20 @@ impl NeighbourList {
         self.rebuilds = state.rebuilds;
     }
 
+    /// The squared displacement from the reference positions beyond which
+    /// the list must be rebuilt: (skin/2)², so no pair can have come from
+    /// outside the list radius into the contact range.
+    pub fn moved_limit2(&self) -> f64 {
+        0.25 * self.skin * self.skin
+    }
+
     /// Whether some bead moved more than half the skin since the last build
     /// (or the bead count changed).
     pub fn needs_rebuild(&self, pos: &[DVec2]) -> bool {
         if pos.len() != self.reference.len() {
             return true;
         }
-        let lim = 0.25 * self.skin * self.skin;
+        let lim = self.moved_limit2();
         pos.par_iter()
             .zip(self.reference.par_iter())
             .any(|(p, r)| (*p - *r).length_squared() > lim)

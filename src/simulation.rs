@@ -188,29 +188,36 @@ impl Simulation {
         let dt = self.model.dt;
         let h = dt / (2.0 * self.model.bead_mass);
         let t = &mut self.tissue;
-        integrator::kick(&mut t.vel, &t.force, h);
-        let max_d2 = integrator::drift(&mut t.pos, &t.vel, dt);
+        let moved = integrator::kick_drift(
+            &mut t.pos,
+            &mut t.vel,
+            &t.force,
+            h,
+            dt,
+            self.neighbours.reference(),
+            self.neighbours.moved_limit2(),
+        );
         let limit = 0.5 * self.model.repulsion_range;
-        if max_d2.is_nan() || max_d2 > limit * limit {
+        if moved.max_d2.is_nan() || moved.max_d2 > limit * limit {
             // Keep the last good state: undo this drift and half kick.
             integrator::undo_drift(&mut t.pos, &t.vel, dt);
             integrator::kick(&mut t.vel, &t.force, -h);
-            return Err(self.blow_up(max_d2.sqrt()));
+            return Err(self.blow_up(moved.max_d2.sqrt()));
         }
-        if self.neighbours.needs_rebuild(&self.tissue.pos) {
+        if moved.beyond {
             self.rebuild_list();
         }
         let t = &mut self.tissue;
         t.step += 1;
         t.time = t.step as f64 * dt;
-        forces::compute(
+        forces::compute_and_kick(
             t,
             &self.model,
             &self.neighbours,
             self.scenario.run.seed,
             self.terms,
+            h,
         );
-        integrator::kick(&mut t.vel, &t.force, h);
         if t.step.is_multiple_of(self.steps_per_division) {
             return Ok(Some(self.division_check()));
         }

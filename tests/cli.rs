@@ -342,13 +342,20 @@ fn version_is_printed_with_the_commit() {
     assert!(o.status.success());
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains(env!("CARGO_PKG_VERSION")), "{text}");
-    assert!(text.contains(&format!("(commit {})", cedem::GIT_COMMIT)), "{text}");
+    assert!(
+        text.contains(&format!("(commit {})", cedem::GIT_COMMIT)),
+        "{text}"
+    );
     // Built from this checkout, the commit is known: git's HEAD.
     if let Ok(head) = Command::new("git").args(["rev-parse", "HEAD"]).output()
         && head.status.success()
     {
         let head = String::from_utf8_lossy(&head.stdout);
-        assert!(head.starts_with(cedem::GIT_COMMIT), "{head} vs {}", cedem::GIT_COMMIT);
+        assert!(
+            head.starts_with(cedem::GIT_COMMIT),
+            "{head} vs {}",
+            cedem::GIT_COMMIT
+        );
     }
 }
 
@@ -356,9 +363,20 @@ fn version_is_printed_with_the_commit() {
 fn log_level_and_quiet_choose_the_messages() {
     let out = scratch("log");
     let o = out.to_str().unwrap();
-    let brief = ["--set", "run.duration=0.05", "--set", "run.output_interval=0.01"];
+    let brief = [
+        "--set",
+        "run.duration=0.05",
+        "--set",
+        "run.output_interval=0.01",
+    ];
     let run = |extra: &[&str]| {
-        let mut args = vec!["run", "scenarios/filament-parallel.toml", "--out", o, "--force"];
+        let mut args = vec![
+            "run",
+            "scenarios/filament-parallel.toml",
+            "--out",
+            o,
+            "--force",
+        ];
         args.extend_from_slice(&brief);
         args.extend_from_slice(extra);
         let r = cedem(&args);
@@ -386,7 +404,10 @@ fn keys_lists_every_scenario_key() {
         assert!(text.contains(k.key), "cedem keys lacks {}", k.key);
     }
     let md = cedem(&["keys", "--markdown"]);
-    assert_eq!(String::from_utf8_lossy(&md.stdout), cedem::config::keys::markdown());
+    assert_eq!(
+        String::from_utf8_lossy(&md.stdout),
+        cedem::config::keys::markdown()
+    );
 }
 
 #[test]

@@ -13,6 +13,27 @@ pub fn spring_force(d: DVec2, stiffness: f64, rest_length: f64) -> DVec2 {
     d * (stiffness * (r - rest_length) / r)
 }
 
+/// The forces on bead i from its two bonds, to its previous bead
+/// (`dp = x_{i−1} − x_i`) and to its next (`dn = x_{i+1} − x_i`): the sum of
+/// two [`spring_force`]s, with both square roots and divisions done as one
+/// two-lane operation (the same IEEE operations, so the same bits as two
+/// scalar calls, at half the latency).
+#[inline]
+pub fn spring_force_pair(dp: DVec2, dn: DVec2, stiffness: f64, rest_length: f64) -> DVec2 {
+    let [rp, rn] = crate::forces::lanes::sqrt([dp.length_squared(), dn.length_squared()]);
+    let [sp, sn] = crate::forces::lanes::div(
+        [
+            stiffness * (rp - rest_length),
+            stiffness * (rn - rest_length),
+        ],
+        [rp, rn],
+    );
+    // A zero-length bond exerts no force (as in `spring_force`).
+    let fp = if rp == 0.0 { DVec2::ZERO } else { dp * sp };
+    let fn_ = if rn == 0.0 { DVec2::ZERO } else { dn * sn };
+    fp + fn_
+}
+
 /// Energy of one bond of length `r`: `K/2 (r − l0)²`.
 #[inline]
 pub fn spring_energy(r: f64, stiffness: f64, rest_length: f64) -> f64 {
@@ -34,6 +55,19 @@ pub fn damping_force(d: DVec2, dv: DVec2, damping: f64) -> DVec2 {
 mod tests {
     use super::*;
     use crate::forces::test_support::fd_gradient;
+
+    #[test]
+    fn the_pair_is_the_sum_of_two_springs_bit_for_bit() {
+        let cases = [
+            (DVec2::new(0.1, -0.03), DVec2::new(-0.07, 0.09)),
+            (DVec2::new(3.0, 4.0), DVec2::ZERO),
+            (DVec2::new(1e-9, 2e-9), DVec2::new(-0.2, 0.0)),
+        ];
+        for (dp, dn) in cases {
+            let want = spring_force(dp, 250.0, 0.098) + spring_force(dn, 250.0, 0.098);
+            assert_eq!(spring_force_pair(dp, dn, 250.0, 0.098), want);
+        }
+    }
 
     #[test]
     fn formula_by_hand() {
