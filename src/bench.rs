@@ -57,6 +57,61 @@ pub fn confluent_tissue(base: &Scenario, beads: usize, seed: u64) -> Simulation 
     Simulation::from_state(s, model, t)
 }
 
+/// A growing tissue of about `beads` beads at the start: the base
+/// scenario's random mixture, `beads / N_b` cells at area fraction 0.3 in a
+/// periodic box, dividing as the scenario says. Its bead count grows as the
+/// cells divide, so the benchmark measures what growth costs: list rebuilds
+/// on a changing topology, spatial re-sorts, the division checks.
+pub fn growing_tissue(base: &Scenario, beads: usize, seed: u64) -> Result<Simulation, String> {
+    let mut s = base.clone();
+    s.run.seed = seed;
+    s.run.duration = 1e9;
+    s.domain.kind = crate::config::DomainKind::Periodic;
+    let n_b = s.mechanics.beads_per_cell;
+    let cells = (beads / n_b).max(4);
+    let r = rest_radius(s.cell_type[0].rest_length, n_b) + 0.5 * s.contact.repulsion_range;
+    let side = (cells as f64 * std::f64::consts::PI * r * r / 0.3).sqrt();
+    s.domain.size = [side, side];
+    s.initial.kind = crate::config::InitialKind::RandomMixture;
+    s.initial.count = cells;
+    Simulation::new(s).map_err(|e| format!("growing tissue: {}: {}", e.key, e.message))
+}
+
+/// A timing of a growing tissue.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Growth {
+    /// Wall seconds for the steps.
+    pub seconds: f64,
+    /// Bead-steps per second (the bead count of each step summed).
+    pub bead_steps_per_second: f64,
+    /// Beads at the start and at the end.
+    pub beads: [usize; 2],
+    /// Divisions during the timed steps.
+    pub divisions: u64,
+    /// Neighbour-list rebuilds during the timed steps.
+    pub rebuilds: u64,
+}
+
+/// Times `steps` steps of a tissue with division on.
+pub fn time_growth(sim: &mut Simulation, steps: u64) -> Result<Growth, String> {
+    let start = sim.tissue.n_beads();
+    let (div0, reb0) = (sim.stats.divisions, sim.neighbours.rebuilds);
+    let mut bead_steps = 0.0;
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        bead_steps += sim.tissue.n_beads() as f64;
+        sim.step().map_err(|e| e.to_string())?;
+    }
+    let seconds = t0.elapsed().as_secs_f64();
+    Ok(Growth {
+        seconds,
+        bead_steps_per_second: bead_steps / seconds.max(1e-12),
+        beads: [start, sim.tissue.n_beads()],
+        divisions: sim.stats.divisions - div0,
+        rebuilds: sim.neighbours.rebuilds - reb0,
+    })
+}
+
 /// One timing.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Timing {
@@ -94,6 +149,15 @@ pub fn peak_rss_bytes() -> Option<u64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_growing_tissue_grows() {
+        let mut sim = growing_tissue(&Scenario::default(), 3000, 1).unwrap();
+        let g = time_growth(&mut sim, 1000).unwrap();
+        assert!(g.divisions > 10, "{g:?}");
+        assert!(g.beads[1] > g.beads[0], "{g:?}");
+        assert_eq!(sim.tissue.n_beads(), g.beads[1]);
+    }
 
     #[test]
     fn the_benchmark_tissue_is_confluent_and_in_contact() {

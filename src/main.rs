@@ -62,6 +62,10 @@ enum Command {
         /// Scenario whose parameters to use (default: scenarios/mixture.toml's defaults).
         #[arg(long)]
         scenario: Option<PathBuf>,
+        /// Also time a growing tissue (division on) of about N beads at the
+        /// start, and the static step at its final size.
+        #[arg(long)]
+        growing: bool,
     },
     /// Export the benchmark tissue of about N beads for LAMMPS (data file,
     /// input script, contact table) with cedem's forces at step 0.
@@ -180,12 +184,18 @@ fn main() -> ExitCode {
             steps,
             threads,
             scenario,
+            growing,
         } => {
             let base = match base_scenario(scenario.as_deref()) {
                 Ok(s) => s,
                 Err(code) => return code,
             };
-            match bench(&base, beads, steps, threads) {
+            let run = if growing {
+                bench_growing(&base, beads, steps, threads)
+            } else {
+                bench(&base, beads, steps, threads)
+            };
+            match run {
                 Ok(line) => {
                     println!("{line}");
                     ExitCode::SUCCESS
@@ -535,6 +545,37 @@ fn load(path: &Path, set: &[String]) -> Result<Scenario, ExitCode> {
         return Err(report(vec![err]));
     }
     Ok(s)
+}
+
+/// Runs `cedem bench --growing`: a growing tissue, then the static step on
+/// a confluent tissue of the growing one's final size.
+fn bench_growing(
+    base: &Scenario,
+    beads: usize,
+    steps: u64,
+    threads: usize,
+) -> Result<String, String> {
+    use cedem::bench::{confluent_tissue, growing_tissue, time_growth, time_steps};
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| e.to_string())?;
+    pool.install(|| {
+        let mut sim = growing_tissue(base, beads, 1)?;
+        let growth = time_growth(&mut sim, steps)?;
+        let mut fixed = confluent_tissue(base, growth.beads[1], 1);
+        let warm = (steps / 10).max(5);
+        let stat = time_steps(&mut fixed, steps, warm)?;
+        let line = serde_json::json!({
+            "threads": rayon::current_num_threads(),
+            "steps": steps,
+            "growing": growth,
+            "static": { "beads": fixed.tissue.n_beads(), "bead_steps_per_second": stat.bead_steps_per_second },
+            "growing_over_static": growth.bead_steps_per_second / stat.bead_steps_per_second,
+            "version": cedem::VERSION,
+        });
+        Ok(line.to_string())
+    })
 }
 
 /// Runs `cedem bench`: all terms, then friction and pressure off.
