@@ -493,16 +493,6 @@ impl<'a> Session<'a> {
             &RenderOptions::default(),
         )?;
 
-        let threshold = scenario.measure.confluence_threshold;
-        let names: Vec<&str> = sim.model.types.iter().map(|t| t.name.as_str()).collect();
-        let mut cells = serde_json::Map::new();
-        cells.insert("total".into(), json!(frame.cells.len()));
-        let mut mean_area = serde_json::Map::new();
-        for (k, n) in names.iter().enumerate() {
-            cells.insert((*n).into(), json!(frame.count_by_type[k]));
-            let a = frame.mean_area_by_type[k];
-            mean_area.insert((*n).into(), if a.is_nan() { json!(null) } else { json!(a) });
-        }
         let (status, message) = match &ran.outcome {
             Outcome::Completed => ("completed", None),
             Outcome::Confluent => ("confluent", None),
@@ -517,33 +507,27 @@ impl<'a> Session<'a> {
             Outcome::BlewUp(b) => ("blew_up", Some(b.to_string())),
         };
         let wall = ran.wall;
-        let summary = json!({
-            "version": crate::VERSION,
-            "description": scenario.description,
-            "status": status,
-            "message": message,
-            "seed": scenario.run.seed,
-            "threads": threads,
-            "steps": sim.tissue.step,
-            "time": sim.tissue.time,
-            "beads": sim.tissue.n_beads(),
-            "cells": cells,
-            "mean_area": mean_area,
-            "coverage": frame.coverage,
-            "porosity": 1.0 - frame.coverage,
-            "confluent": frame.confluent(threshold),
-            "confluence_time": self.schedule.confluence_time,
-            "crossings": frame.crossings.len(),
-            "divisions": sim.stats.divisions,
-            "failed_divisions": sim.stats.failed_divisions,
-            "deaths": sim.stats.deaths,
-            "max_bond": frame.max_bond,
-            "neighbour_rebuilds": sim.neighbours.rebuilds,
-            "resumed_from_step": resumed_from,
-            "wall_seconds": wall,
-            "bead_steps_per_second": if wall > 0.0 { ran.bead_steps / wall } else { 0.0 },
-            "checksum": format!("{:016x}", sim.tissue.checksum()),
-        });
+        let mut summary = state_summary(sim, &frame);
+        let wall_rate = if wall > 0.0 {
+            ran.bead_steps / wall
+        } else {
+            0.0
+        };
+        summary.extend(
+            [
+                ("version", json!(crate::VERSION)),
+                ("description", json!(scenario.description)),
+                ("status", json!(status)),
+                ("message", json!(message)),
+                ("threads", json!(threads)),
+                ("confluence_time", json!(self.schedule.confluence_time)),
+                ("resumed_from_step", json!(resumed_from)),
+                ("wall_seconds", json!(wall)),
+                ("bead_steps_per_second", json!(wall_rate)),
+            ]
+            .map(|(k, v)| (k.to_string(), v)),
+        );
+        let summary = serde_json::Value::Object(summary);
         let text = serde_json::to_string_pretty(&summary).expect("JSON of plain values") + "\n";
         tables::write_atomic(&out.join("summary.json"), text.as_bytes())?;
         Ok(Report {
@@ -552,6 +536,55 @@ impl<'a> Session<'a> {
             summary,
         })
     }
+}
+
+/// The part of `summary.json` that describes the state of `sim`, measured
+/// in `frame` (taken on `sim.tissue`): `seed`, `steps`, `time`, `beads`,
+/// `cells` (`total` and per type name), `mean_area` (per type name, `null`
+/// for an absent type), `coverage`, `porosity`, `confluent`, `crossings`,
+/// `divisions`, `failed_divisions`, `deaths`, `max_bond`,
+/// `neighbour_rebuilds` and `checksum` (hex). [`run`] adds how the run went
+/// (status, version, timings); the Python package's `Simulation.summary()`
+/// returns this part.
+pub fn state_summary(
+    sim: &Simulation,
+    frame: &Frame,
+) -> serde_json::Map<String, serde_json::Value> {
+    let scenario = &sim.scenario;
+    let threshold = scenario.measure.confluence_threshold;
+    let mut cells = serde_json::Map::new();
+    cells.insert("total".into(), json!(frame.cells.len()));
+    let mut mean_area = serde_json::Map::new();
+    for (k, t) in sim.model.types.iter().enumerate() {
+        cells.insert(t.name.clone(), json!(frame.count_by_type[k]));
+        let a = frame.mean_area_by_type[k];
+        mean_area.insert(
+            t.name.clone(),
+            if a.is_nan() { json!(null) } else { json!(a) },
+        );
+    }
+    let fields = [
+        ("seed", json!(scenario.run.seed)),
+        ("steps", json!(sim.tissue.step)),
+        ("time", json!(sim.tissue.time)),
+        ("beads", json!(sim.tissue.n_beads())),
+        ("cells", json!(cells)),
+        ("mean_area", json!(mean_area)),
+        ("coverage", json!(frame.coverage)),
+        ("porosity", json!(1.0 - frame.coverage)),
+        ("confluent", json!(frame.confluent(threshold))),
+        ("crossings", json!(frame.crossings.len())),
+        ("divisions", json!(sim.stats.divisions)),
+        ("failed_divisions", json!(sim.stats.failed_divisions)),
+        ("deaths", json!(sim.stats.deaths)),
+        ("max_bond", json!(frame.max_bond)),
+        ("neighbour_rebuilds", json!(sim.neighbours.rebuilds)),
+        ("checksum", json!(format!("{:016x}", sim.tissue.checksum()))),
+    ];
+    fields
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect()
 }
 
 fn progress_bar(wanted: bool, total: u64) -> Option<indicatif::ProgressBar> {

@@ -109,7 +109,8 @@ impl RunData {
         )
     }
 
-    fn scalar<T: hoomd_gsd::file_layer::Type>(
+    /// The first value of chunk `name` (e.g. `log/time`) of frame `frame`.
+    pub fn scalar<T: hoomd_gsd::file_layer::Type>(
         &self,
         frame: usize,
         name: &str,
@@ -121,7 +122,9 @@ impl RunData {
             .ok_or_else(|| format!("chunk {name} of frame {frame} is empty"))
     }
 
-    fn scalars<T: hoomd_gsd::file_layer::Type>(
+    /// The values of chunk `name` (e.g. `log/cells/area`) of frame `frame`,
+    /// one per row; the chunks are listed in [`crate::output::gsd`].
+    pub fn scalars<T: hoomd_gsd::file_layer::Type>(
         &self,
         frame: usize,
         name: &str,
@@ -133,7 +136,9 @@ impl RunData {
             .collect())
     }
 
-    fn arrays<T: hoomd_gsd::file_layer::Type, const M: usize>(
+    /// The rows of chunk `name` (e.g. `log/cells/centroid`) of frame
+    /// `frame`, `M` values each.
+    pub fn arrays<T: hoomd_gsd::file_layer::Type, const M: usize>(
         &self,
         frame: usize,
         name: &str,
