@@ -1,0 +1,204 @@
+"""cedem: the 2D cellular discrete element model (CeDEM) of proliferating tissue.
+
+Cells are rings of beads joined by springs, grown by an internal pressure,
+divided along chosen lines once they pass an area, and in contact through
+repulsion, adhesion and inter-membrane friction. This package drives the Rust
+engine of the ``cedem`` crate: the same scenarios, the same overrides, the same
+bits as the ``cedem`` command line.
+
+Units are the model's (MODEL.md): lengths in units where the division area
+``A_div = 1``, time in units set by the drag ``γ = 1`` and the bead mass, forces
+in the matching unit.
+
+In memory::
+
+    import cedem
+    sim = cedem.Simulation.from_file("scenarios/mixture.toml",
+                                     overrides={"contact.friction": 20})
+    sim.run(duration=0.5)          # simulated time
+    xy = sim.positions()           # (N, 2) bead positions
+    cells = sim.cells()            # dict of per-cell arrays: area, type, ...
+    print(sim.summary()["cells"])
+
+Into a directory, and back::
+
+    cedem.run("scenarios/mixture.toml", "out/mixture", overrides={"run.duration": 0.5})
+    run = cedem.load("out/mixture")
+    last = run[-1]
+    last.cells["area"], last.positions, run.times
+
+See ``docs/python.md`` for the whole interface.
+"""
+
+import json
+import os
+
+import numpy as np
+
+from ._cedem import BlowUp, Simulation, Trajectory, __version__
+from ._cedem import run as _run
+
+__all__ = ["BlowUp", "Frame", "Run", "Simulation", "load", "run", "__version__"]
+
+
+def run(path, out, overrides=None, seed=None, threads=0, force=False):
+    """Run a scenario into directory ``out`` exactly as ``cedem run`` does.
+
+    Writes ``scenario.toml``, ``summary.json``, ``timeseries.csv``,
+    ``cells.csv``, ``trajectory.gsd``, ``final.png`` and ``checkpoint.ckpt``
+    (the progress bar is off) and returns the summary as a dict.
+
+    Args:
+        path: the scenario file (TOML), e.g. ``"scenarios/mixture.toml"``.
+        out: the output directory.
+        overrides: scenario keys to change, as ``--set`` does: a dict of dotted
+            keys to values (``{"contact.friction": 20}``) or a list of
+            ``"KEY=VALUE"`` strings.
+        seed: the seed of the run (``run.seed``).
+        threads: worker threads (0: one per core); any count gives the same bits.
+        force: overwrite a run already in ``out``.
+
+    Raises:
+        ValueError: a bad scenario or override; nothing is written.
+        FileExistsError: ``out`` already holds a run and ``force`` is false.
+        cedem.BlowUp: the run blew up; the outputs hold the last good state.
+        KeyboardInterrupt: Ctrl-C; outputs and checkpoint hold the state at the
+            stop (``cedem resume OUT`` continues it).
+    """
+    return _run(os.fspath(path), os.fspath(out), overrides, seed, threads, force)
+
+
+class Frame:
+    """One output frame of a finished run (from :func:`load`).
+
+    Attributes:
+        index: the frame's index in the run (0 = the initial state).
+        time: simulated time [time].
+        step: step number.
+        coverage: covered fraction of the box, as the run measured it.
+        positions: ``(N, 2)`` bead positions [length]; the beads of a cell are
+            contiguous and counter-clockwise, each ring unwrapped (continuous
+            across a periodic boundary) with its centroid in ``[0, L)``. Stored
+            in single precision in the trajectory.
+        velocities: ``(N, 2)`` bead velocities [length/time].
+        contact_forces: ``(N, 2)`` contact force on each bead from other cells
+            [force].
+        bead_cell: ``(N,)`` index of each bead's cell, a row of ``cells``.
+        cells: dict of per-cell arrays, one row per cell, as the run measured
+            them: ``id``, ``type_id``, ``type`` (name), ``generation``,
+            ``parent`` (−1: none), ``lineage``, ``area`` [length²],
+            ``perimeter`` [length], ``centroid`` (``(n, 2)``, [length]),
+            ``circularity``, ``neighbours``, ``contact_force`` [force].
+        types: names of the cell types; ``cells["type_id"]`` indexes it.
+    """
+
+    def __init__(self, data, types):
+        self.index = data["index"]
+        self.time = data["time"]
+        self.step = data["step"]
+        self.coverage = data["coverage"]
+        self.positions = data["positions"]
+        self.velocities = data["velocities"]
+        self.contact_forces = data["contact_forces"]
+        self.bead_cell = data["bead_cell"]
+        self.cells = data["cells"]
+        self.types = types
+
+    @property
+    def n_beads(self):
+        """Number of beads."""
+        return len(self.bead_cell)
+
+    @property
+    def n_cells(self):
+        """Number of cells."""
+        return len(self.cells["id"])
+
+    @property
+    def bead_cell_id(self):
+        """``(N,)`` id of each bead's cell."""
+        return self.cells["id"][self.bead_cell]
+
+    def count_by_type(self):
+        """Number of cells of each type, a dict ``{name: count}``."""
+        counts = np.bincount(self.cells["type_id"], minlength=len(self.types))
+        return {name: int(n) for name, n in zip(self.types, counts)}
+
+    def __repr__(self):
+        return (
+            f"<cedem.Frame {self.index}: t={self.time} step={self.step} "
+            f"cells={self.n_cells} beads={self.n_beads}>"
+        )
+
+
+class Run:
+    """A finished (or stopped) run in a directory, read back (see :func:`load`).
+
+    ``len(run)`` is the number of frames, ``run[i]`` frame ``i`` as a
+    :class:`Frame` (negative ``i`` counts from the end, a slice gives a list),
+    and iterating gives every frame in order.
+
+    Attributes:
+        dir: the run directory.
+        times: simulated time of every frame [time], a float64 array.
+        types: names of the cell types.
+        box: the domain size ``[Lx, Ly]`` [length].
+    """
+
+    def __init__(self, dir):
+        self.dir = os.fspath(dir)
+        self._traj = Trajectory(self.dir)
+        self.times = self._traj.times()
+        self.types = self._traj.types()
+        self.box = np.array(self._traj.box_size())
+
+    def __len__(self):
+        return len(self._traj)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(len(self)))]
+        try:
+            i = int(i)
+        except TypeError:
+            raise TypeError(f"frame indices are integers or slices, not {type(i).__name__}") from None
+        return Frame(self._traj.frame(i), self.types)
+
+    def __iter__(self):
+        for k in range(len(self)):
+            yield self[k]
+
+    @property
+    def scenario(self):
+        """The resolved scenario, the text of ``scenario.toml``."""
+        with open(os.path.join(self.dir, "scenario.toml"), encoding="utf-8") as f:
+            return f.read()
+
+    @property
+    def parameters(self):
+        """The resolved scenario as a dict of its tables."""
+        return self._traj.parameters()
+
+    @property
+    def summary(self):
+        """The contents of ``summary.json`` (a dict), or ``None`` if it is absent."""
+        path = os.path.join(self.dir, "summary.json")
+        if not os.path.exists(path):
+            return None
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+
+    def __repr__(self):
+        return f"<cedem.Run {self.dir!r}: {len(self)} frames, t = {self.times[0]}..{self.times[-1]}>"
+
+
+def load(dir):
+    """Open the run that ``cedem run`` (or :func:`run`) wrote into ``dir``.
+
+    Reads ``trajectory.gsd`` and ``scenario.toml`` with the engine's own
+    reader; needs nothing but numpy.
+
+    Raises:
+        OSError: ``dir`` holds no readable run.
+    """
+    return Run(dir)

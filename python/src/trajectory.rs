@@ -1,0 +1,252 @@
+//! `cedem.run` (a run into a directory, as `cedem run`) and the reader of a
+//! finished run's trajectory behind `cedem.load`.
+
+use crate::convert::{array, json_to_py, set_args, str_array, toml_to_py, xy_array};
+use crate::{BlowUp, load};
+use cedem::analysis::read::RunData;
+use cedem::config::Scenario;
+use cedem::runner::{self, Outcome, RunOptions};
+use numpy::PyArray1;
+use pyo3::exceptions::{PyFileExistsError, PyOSError, PyRuntimeError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// The resolved scenario as a dict of its tables.
+pub fn scenario_dict<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, PyAny>> {
+    let v = toml::Value::try_from(s)
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot convert the scenario: {e}")))?;
+    toml_to_py(py, &v)
+}
+
+/// Runs a scenario into a directory, exactly as ``cedem run`` does, and
+/// returns its summary (the contents of ``summary.json``, a dict).
+///
+/// Args:
+///     path: the scenario file (TOML).
+///     out: the output directory; it gets ``scenario.toml``,
+///         ``summary.json``, ``timeseries.csv``, ``cells.csv``,
+///         ``trajectory.gsd``, ``final.png`` and ``checkpoint.ckpt``.
+///     overrides, seed, threads: as :meth:`Simulation.from_file`.
+///     force: overwrite a run already in ``out``.
+///
+/// Raises:
+///     ValueError: a bad scenario or override; nothing is written.
+///     FileExistsError: ``out`` already holds a run and ``force`` is false.
+///     cedem.BlowUp: the run blew up; the outputs hold the last good state.
+///     KeyboardInterrupt: Ctrl-C; the outputs and a checkpoint hold the state
+///         at the stop (``cedem resume OUT`` continues it).
+///     OSError: an output could not be written.
+#[pyfunction]
+#[pyo3(signature = (path, out, overrides=None, seed=None, threads=0, force=false))]
+pub fn run<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    out: PathBuf,
+    overrides: Option<&Bound<'py, PyAny>>,
+    seed: Option<u64>,
+    threads: usize,
+    force: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let set = set_args(overrides, seed)?;
+    let (scenario, _) = load(&path, &set)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let opts = RunOptions {
+        out: out.clone(),
+        force,
+        threads,
+        progress: false,
+        stop: stop.clone(),
+    };
+    // The run goes on in its own thread; this one waits without the
+    // interpreter and looks for Ctrl-C, which stops the run as the CLI's
+    // signal handler does.
+    let worker = std::thread::spawn(move || runner::run(scenario, &opts));
+    let mut interrupted: Option<PyErr> = None;
+    while !worker.is_finished() {
+        py.detach(|| {
+            for _ in 0..20 {
+                if worker.is_finished() {
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        });
+        if interrupted.is_none()
+            && let Err(e) = py.check_signals()
+        {
+            stop.store(true, Ordering::Relaxed);
+            interrupted = Some(e);
+        }
+    }
+    let result = worker
+        .join()
+        .map_err(|_| PyRuntimeError::new_err("the run panicked"))?;
+    let report = result.map_err(|e| {
+        if e.contains("already holds a run") {
+            PyFileExistsError::new_err(e)
+        } else {
+            PyOSError::new_err(e)
+        }
+    })?;
+    if let Some(e) = interrupted {
+        return Err(e);
+    }
+    match report.outcome {
+        Outcome::Completed | Outcome::Confluent => json_to_py(py, &report.summary),
+        Outcome::Interrupted => Err(pyo3::exceptions::PyKeyboardInterrupt::new_err(format!(
+            "interrupted: the outputs in {} hold the state at the stop",
+            out.display()
+        ))),
+        Outcome::BlewUp(b) => Err(BlowUp::new_err(b.to_string())),
+    }
+}
+
+/// The trajectory of a finished run (``trajectory.gsd`` with its
+/// ``scenario.toml``), read frame by frame. Used through ``cedem.load``.
+#[pyclass(module = "cedem._cedem", name = "Trajectory", unsendable)]
+pub struct Trajectory {
+    run: RunData,
+}
+
+#[pymethods]
+impl Trajectory {
+    /// Opens the run in directory ``dir``.
+    ///
+    /// Raises:
+    ///     OSError: ``dir`` holds no readable run.
+    #[new]
+    fn new(dir: PathBuf) -> PyResult<Trajectory> {
+        RunData::open(&dir)
+            .map(|run| Trajectory { run })
+            .map_err(PyOSError::new_err)
+    }
+
+    fn __len__(&self) -> usize {
+        self.run.n_frames()
+    }
+
+    /// Simulated time of every frame [time], a float64 array.
+    fn times<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let t = (0..self.run.n_frames())
+            .map(|f| self.run.scalar::<f64>(f, "log/time"))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(PyOSError::new_err)?;
+        Ok(array(py, t))
+    }
+
+    /// Names of the cell types, in type-index order.
+    fn types(&self) -> Vec<String> {
+        self.run
+            .model
+            .types
+            .iter()
+            .map(|t| t.name.clone())
+            .collect()
+    }
+
+    /// The domain size ``[Lx, Ly]`` [length].
+    fn box_size(&self) -> [f64; 2] {
+        self.run.model.domain.size.to_array()
+    }
+
+    /// The resolved scenario as a dict of its tables.
+    fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        scenario_dict(py, &self.run.scenario)
+    }
+
+    /// Frame ``i`` (negative: from the end) as a dict; see ``cedem.Frame``.
+    ///
+    /// Raises:
+    ///     IndexError: no such frame.
+    fn frame<'py>(&self, py: Python<'py>, i: i64) -> PyResult<Bound<'py, PyDict>> {
+        let r = &self.run;
+        let k = r
+            .frame_index(i)
+            .map_err(pyo3::exceptions::PyIndexError::new_err)?;
+        let os = PyOSError::new_err;
+        let tissue = r.tissue(k).map_err(os)?;
+        let ids: Vec<u64> = r.scalars(k, "log/cells/id").map_err(os)?;
+        let type_id: Vec<u32> = r.scalars(k, "log/cells/type_id").map_err(os)?;
+        let generation: Vec<u32> = r.scalars(k, "log/cells/generation").map_err(os)?;
+        let parent: Vec<i64> = r.scalars(k, "log/cells/parent").map_err(os)?;
+        let lineage: Vec<u64> = r.scalars(k, "log/cells/lineage").map_err(os)?;
+        let area: Vec<f64> = r.scalars(k, "log/cells/area").map_err(os)?;
+        let perimeter: Vec<f64> = r.scalars(k, "log/cells/perimeter").map_err(os)?;
+        let centroid: Vec<[f64; 2]> = r.arrays(k, "log/cells/centroid").map_err(os)?;
+        let circularity: Vec<f64> = r.scalars(k, "log/cells/circularity").map_err(os)?;
+        let neighbours: Vec<u32> = r.scalars(k, "log/cells/neighbours").map_err(os)?;
+        let contact_force: Vec<f64> = r.scalars(k, "log/cells/contact_force").map_err(os)?;
+        let coverage: f64 = r.scalar(k, "log/coverage").map_err(os)?;
+
+        let model = &r.model;
+        let half = 0.5 * model.domain.size;
+        let cells = PyDict::new(py);
+        cells.set_item("id", array(py, ids.iter().map(|&x| x as i64).collect()))?;
+        cells.set_item(
+            "type_id",
+            array(py, type_id.iter().map(|&x| i64::from(x)).collect()),
+        )?;
+        let names: Vec<&str> = type_id
+            .iter()
+            .map(|&t| model.types.get(t as usize).map_or("", |t| t.name.as_str()))
+            .collect();
+        cells.set_item("type", str_array(py, names)?)?;
+        cells.set_item(
+            "generation",
+            array(py, generation.iter().map(|&x| i64::from(x)).collect()),
+        )?;
+        cells.set_item("parent", array(py, parent))?;
+        cells.set_item(
+            "lineage",
+            array(py, lineage.iter().map(|&x| x as i64).collect()),
+        )?;
+        cells.set_item("area", array(py, area))?;
+        cells.set_item("perimeter", array(py, perimeter))?;
+        // Stored centred on the origin (HOOMD boxes); back to [0, L).
+        cells.set_item(
+            "centroid",
+            xy_array(
+                py,
+                centroid
+                    .iter()
+                    .map(|c| [c[0] + half.x, c[1] + half.y])
+                    .collect::<Vec<_>>()
+                    .into_iter(),
+            ),
+        )?;
+        cells.set_item("circularity", array(py, circularity))?;
+        cells.set_item(
+            "neighbours",
+            array(py, neighbours.iter().map(|&x| i64::from(x)).collect()),
+        )?;
+        cells.set_item("contact_force", array(py, contact_force))?;
+
+        let d = PyDict::new(py);
+        d.set_item("index", k)?;
+        d.set_item("time", tissue.time)?;
+        d.set_item("step", tissue.step)?;
+        d.set_item("coverage", coverage)?;
+        d.set_item(
+            "positions",
+            xy_array(py, tissue.pos.iter().map(|p| p.to_array())),
+        )?;
+        d.set_item(
+            "velocities",
+            xy_array(py, tissue.vel.iter().map(|p| p.to_array())),
+        )?;
+        d.set_item(
+            "contact_forces",
+            xy_array(py, tissue.contact.iter().map(|p| p.to_array())),
+        )?;
+        d.set_item(
+            "bead_cell",
+            array(py, tissue.bead_cell.iter().map(|&c| c as i64).collect()),
+        )?;
+        d.set_item("cells", cells)?;
+        Ok(d)
+    }
+}
