@@ -107,7 +107,7 @@ pub fn run<'py>(
 
 /// The trajectory of a finished run (``trajectory.gsd`` with its
 /// ``scenario.toml``), read frame by frame. Used through ``cedem.load``.
-#[pyclass(module = "cedem._cedem", name = "Trajectory", unsendable)]
+#[pyclass(module = "cedem._cedem", name = "Trajectory")]
 pub struct Trajectory {
     run: RunData,
 }
