@@ -245,6 +245,7 @@ fn ensure_run(spec: &RunSpec, opts: &FigureOptions) -> Result<RunRecord, String>
             threads: opts.threads,
             progress: opts.progress,
             stop: opts.stop.clone(),
+            vtk: false,
         };
         let report = runner::run(scenario, &ro).map_err(|e| format!("run {}: {e}", spec.name))?;
         if report.outcome == Outcome::Interrupted {

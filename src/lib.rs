@@ -10,6 +10,7 @@ pub mod analysis;
 pub mod bench;
 pub mod checkpoint;
 pub mod config;
+pub mod convert;
 pub mod division;
 pub mod export;
 pub mod figures;

@@ -41,6 +41,23 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Also write every frame as VTK for ParaView: OUT/vtk/frame_*.vtp and OUT/vtk/trajectory.pvd.
+        #[arg(long)]
+        vtk: bool,
+    },
+    /// Convert a run's trajectory.gsd into VTK (ParaView) and/or the per-frame cell table.
+    Convert {
+        /// The run's output directory.
+        dir: PathBuf,
+        /// Write OUT/vtk/frame_*.vtp and OUT/vtk/trajectory.pvd.
+        #[arg(long)]
+        vtk: bool,
+        /// Write OUT/cell_frames.csv.
+        #[arg(long)]
+        csv: bool,
+        /// Where to write (default: DIR).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Time the step on a confluent tissue of about N beads (no division);
     /// prints one JSON line.
@@ -242,6 +259,7 @@ fn main() -> ExitCode {
             threads,
             force,
             quiet,
+            vtk,
         } => {
             if let Some(seed) = seed {
                 set.push(format!("run.seed={seed}"));
@@ -264,6 +282,7 @@ fn main() -> ExitCode {
                 threads,
                 progress: !quiet,
                 stop,
+                vtk,
             };
             match runner::run(s, &opts) {
                 Ok(report) => {
@@ -316,6 +335,7 @@ fn main() -> ExitCode {
                 threads,
                 progress: !quiet,
                 stop,
+                vtk: false,
             };
             match runner::resume(&opts) {
                 Ok(report) => {
@@ -352,6 +372,27 @@ fn main() -> ExitCode {
                         runner::ResumeError::Refused(_) => 2,
                         runner::ResumeError::Failed(_) => 1,
                     })
+                }
+            }
+        }
+        Command::Convert { dir, vtk, csv, out } => {
+            let out = out.unwrap_or_else(|| dir.clone());
+            let opts = cedem::convert::ConvertOptions { vtk, csv };
+            match cedem::convert::convert(&dir, &out, opts) {
+                Ok(c) => {
+                    let files: Vec<String> =
+                        c.files.iter().map(|f| f.display().to_string()).collect();
+                    eprintln!(
+                        "{}: {} frames converted into {}",
+                        dir.display(),
+                        c.frames,
+                        files.join(", ")
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(1)
                 }
             }
         }

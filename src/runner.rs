@@ -6,8 +6,10 @@ use crate::checkpoint::{self, Schedule, Status};
 use crate::config::Scenario;
 use crate::measure::{self, Frame};
 use crate::output::gsd::Trajectory;
+use crate::output::record::FrameRecord;
 use crate::output::render::{RenderOptions, render_png};
-use crate::output::tables;
+use crate::output::tables::{self, CellFrames};
+use crate::output::vtk::{self, Series};
 use crate::simulation::{BlowUp, Simulation};
 use serde_json::json;
 use std::io::IsTerminal;
@@ -29,6 +31,10 @@ pub struct RunOptions {
     pub progress: bool,
     /// Set to stop the run early (Ctrl-C); the outputs are still written.
     pub stop: Arc<AtomicBool>,
+    /// Also write every frame as VTK (`out/vtk/`, [`crate::output::vtk`]).
+    /// [`resume`] ignores it: it goes on writing the VTK series if the run
+    /// has one (`out/vtk/trajectory.pvd`).
+    pub vtk: bool,
 }
 
 /// How a run ended.
@@ -90,10 +96,11 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Report, String> {
 }
 
 /// Continues the run in `opts.out` from its checkpoint (`cedem resume`):
-/// drops the trajectory frames and time-series rows written after it, then
-/// runs on and appends, so that the outputs equal those of the same run
-/// done in one go. A checkpoint of a finished run only rewrites the final
-/// outputs. `opts.force` is ignored.
+/// drops the trajectory frames, time-series and cell-table rows and VTK
+/// frames written after it, then runs on and appends, so that the outputs
+/// equal those of the same run done in one go. A checkpoint of a finished
+/// run only rewrites the final outputs. `opts.force` and `opts.vtk` are
+/// ignored: the VTK series goes on if the run has one.
 pub fn resume(opts: &RunOptions) -> Result<Report, ResumeError> {
     let pool = pool(opts.threads).map_err(ResumeError::Failed)?;
     let threads = pool.current_num_threads();
@@ -123,7 +130,8 @@ fn prepare_dir(out: &Path, force: bool) -> Result<(), String> {
                 out.display()
             ));
         }
-        // A stale checkpoint must never resume into the new run's outputs.
+        // A stale checkpoint must never resume into the new run's outputs,
+        // nor a stale VTK series make a resume write one.
         for f in [checkpoint::FILE_NAME, checkpoint::BLOWUP_FILE_NAME] {
             let p = out.join(f);
             if p.exists() {
@@ -131,6 +139,7 @@ fn prepare_dir(out: &Path, force: bool) -> Result<(), String> {
                     .map_err(|e| format!("cannot remove {}: {e}", p.display()))?;
             }
         }
+        Series::remove(&out.join(vtk::DIR_NAME))?;
     }
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))
 }
@@ -148,7 +157,14 @@ fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<
     )?;
     let traj = Trajectory::create(&out.join("trajectory.gsd"), &sim.model)?;
     let series = tables::timeseries_header(&sim.model);
-    let mut s = Session::new(opts, sim, traj, series, Schedule::default());
+    let cell_frames = CellFrames::create(&out.join(tables::CELL_FRAMES_NAME))?;
+    let vtk = if opts.vtk {
+        Some(Series::create(&out.join(vtk::DIR_NAME))?)
+    } else {
+        None
+    };
+    let tables = Tables { cell_frames, vtk };
+    let mut s = Session::new(opts, sim, traj, series, tables, Schedule::default());
     s.record()?;
     s.schedule.frames = 1;
     s.schedule.last_frame_step = 0;
@@ -198,11 +214,13 @@ fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeErr
     let traj_path = dir.join("trajectory.gsd");
     checkpoint::trajectory::truncate(&traj_path, schedule.frames, schedule.last_frame_step)
         .map_err(|e| refused(format!("cannot resume: {e}")))?;
-    let traj = Trajectory::open_append(&traj_path).map_err(refused)?;
     tables::write_atomic(&dir.join("timeseries.csv"), series.as_bytes())
         .map_err(ResumeError::Failed)?;
+    let tables = resume_tables(dir, &traj_path, schedule.frames, &sim.model.domain)
+        .map_err(ResumeError::Failed)?;
+    let traj = Trajectory::open_append(&traj_path).map_err(refused)?;
     let resumed_from = sim.tissue.step;
-    let mut s = Session::new(opts, sim, traj, series, schedule);
+    let mut s = Session::new(opts, sim, traj, series, tables, schedule);
     s.last_checkpoint = Some((s.sim.tissue.step, s.sim.tissue.time));
     let ran = match status {
         Status::Running | Status::Interrupted => s.drive().map_err(ResumeError::Failed)?,
@@ -212,6 +230,42 @@ fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeErr
     };
     s.finish(ran, threads, Some(resumed_from))
         .map_err(ResumeError::Failed)
+}
+
+/// The outputs of a resumed run that are rebuilt from its trajectory's
+/// first `keep` frames (after the truncation to the checkpoint):
+/// `cell_frames.csv`, and the VTK series if the run has one.
+fn resume_tables(
+    dir: &Path,
+    traj_path: &Path,
+    keep: u64,
+    domain: &crate::model::Domain,
+) -> Result<Tables, String> {
+    let gsd = hoomd_gsd::file_layer::GsdFile::open(traj_path, hoomd_gsd::file_layer::Mode::Read)
+        .map_err(|e| {
+            format!(
+                "cannot open {}: {}",
+                traj_path.display(),
+                crate::output::gsd::chain(&e)
+            )
+        })?;
+    let cell_frames =
+        CellFrames::rebuild(&dir.join(tables::CELL_FRAMES_NAME), &gsd, traj_path, keep)?;
+    let vdir = dir.join(vtk::DIR_NAME);
+    let vtk = if Series::exists(&vdir) {
+        Some(Series::resume(&vdir, &gsd, traj_path, keep, domain)?)
+    } else {
+        None
+    };
+    Ok(Tables { cell_frames, vtk })
+}
+
+/// The per-frame outputs beside the trajectory and the time series.
+struct Tables {
+    /// `cell_frames.csv`.
+    cell_frames: CellFrames,
+    /// The VTK series, when the run writes one.
+    vtk: Option<Series>,
 }
 
 /// How the step loop ended, with its rate.
@@ -238,6 +292,7 @@ struct Session<'a> {
     /// `None` once a write failed: the file is never touched again.
     traj: Option<Trajectory>,
     series: String,
+    tables: Tables,
     schedule: Schedule,
     /// The last frame measured (and recorded).
     frame: Option<Frame>,
@@ -251,6 +306,7 @@ impl<'a> Session<'a> {
         sim: Simulation,
         traj: Trajectory,
         series: String,
+        tables: Tables,
         schedule: Schedule,
     ) -> Self {
         Session {
@@ -258,6 +314,7 @@ impl<'a> Session<'a> {
             sim,
             traj: Some(traj),
             series,
+            tables,
             schedule,
             frame: None,
             last_checkpoint: None,
@@ -303,14 +360,20 @@ impl<'a> Session<'a> {
         }
     }
 
-    /// Measures the state, appends a frame and a time-series row.
+    /// Measures the state, appends a frame, a time-series row, the frame's
+    /// rows of `cell_frames.csv` and its VTK file.
     fn record(&mut self) -> Result<(), String> {
         let m = &self.sim.scenario.measure;
         let frame = measure::measure(&self.sim.tissue, &self.sim.model, m.coverage_resolution);
         let (tissue, model) = (&self.sim.tissue, &self.sim.model);
-        let appended = match self.traj.as_mut() {
-            Some(t) => t.append(tissue, model, &frame),
-            None => Err("the trajectory is not writable after an earlier error".into()),
+        let rec = FrameRecord::of(tissue, model, &frame)
+            .map_err(|e| format!("cannot record the frame at step {}: {e}", tissue.step))?;
+        let (k, appended) = match self.traj.as_mut() {
+            Some(t) => (t.frames(), t.append_record(&rec)),
+            None => (
+                0,
+                Err("the trajectory is not writable after an earlier error".into()),
+            ),
         };
         if let Err(e) = appended {
             self.poison();
@@ -318,9 +381,19 @@ impl<'a> Session<'a> {
         }
         self.series
             .push_str(&tables::timeseries_row(&frame, self.sim.stats.divisions));
-        let written =
-            tables::write_atomic(&self.out().join("timeseries.csv"), self.series.as_bytes());
         self.frame = Some(frame);
+        let written =
+            tables::write_atomic(&self.out().join("timeseries.csv"), self.series.as_bytes())
+                .and_then(|()| self.tables.cell_frames.append(k, &rec))
+                .and_then(|()| match self.tables.vtk.as_mut() {
+                    Some(v) if v.frames() as u64 != k => Err(format!(
+                        "the VTK series in {} has {} frames, the trajectory {k}",
+                        v.dir().display(),
+                        v.frames()
+                    )),
+                    Some(v) => v.append(&rec, &self.sim.model.domain),
+                    None => Ok(()),
+                });
         written.map_err(|e| self.context(e))
     }
 
@@ -329,14 +402,18 @@ impl<'a> Session<'a> {
         self.frame.as_ref().is_some_and(|f| f.confluent(threshold))
     }
 
-    /// Syncs the trajectory, then writes the state atomically to `name` in
-    /// the output directory: the frames a checkpoint counts are on disk
-    /// before it is.
+    /// Syncs the trajectory and `cell_frames.csv`, then writes the state
+    /// atomically to `name` in the output directory: the frames a
+    /// checkpoint counts are on disk before it is.
     fn checkpoint(&mut self, status: Status, name: &str) -> Result<(), String> {
         if let Err(e) = self.traj().and_then(|t| t.sync()) {
             self.poison();
             return Err(self.context(e));
         }
+        self.tables
+            .cell_frames
+            .sync()
+            .map_err(|e| self.context(e))?;
         let bytes = checkpoint::encode(&self.sim, status, &self.schedule, &self.series)?;
         checkpoint::write(&self.out().join(name), &bytes).map_err(|e| self.context(e))?;
         if name == checkpoint::FILE_NAME {

@@ -630,6 +630,7 @@ fn analyze_and_render_a_tiny_run() {
         threads: 1,
         progress: false,
         stop: Default::default(),
+        vtk: false,
     };
     cedem::runner::run(s, &opts).unwrap();
     let out = dir.join("analysis");

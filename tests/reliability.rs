@@ -71,11 +71,13 @@ fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     v
 }
 
-/// The reference: the small run done in one go.
-fn reference(name: &str) -> (PathBuf, Duration) {
+/// The reference: the small run done in one go (`extra`: more arguments).
+fn reference(name: &str, extra: &[&str]) -> (PathBuf, Duration) {
     let out = scratch(name);
     let t = Instant::now();
-    let o = cedem(&run_args(out.to_str().unwrap(), &["--threads", "2"]));
+    let mut args = vec!["--threads", "2"];
+    args.extend_from_slice(extra);
+    let o = cedem(&run_args(out.to_str().unwrap(), &args));
     assert!(o.status.success(), "{}", stderr(&o));
     (out, t.elapsed())
 }
@@ -94,8 +96,23 @@ fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
+/// The names and bytes of the files in `dir`, sorted.
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            (name, std::fs::read(&p).unwrap())
+        })
+        .collect();
+    v.sort();
+    v
+}
+
 /// The outputs that must be bit-identical: final state checksum,
-/// `cells.csv`, `timeseries.csv` and every trajectory frame.
+/// `cells.csv`, `timeseries.csv`, `cell_frames.csv`, every trajectory frame
+/// and, when the runs wrote one, every file of the VTK series.
 fn assert_same_run(a: &Path, b: &Path) {
     let (sa, sb) = (summary(a), summary(b));
     assert_eq!(
@@ -108,7 +125,7 @@ fn assert_same_run(a: &Path, b: &Path) {
     assert_eq!(sa["steps"], sb["steps"]);
     assert_eq!(sa["divisions"], sb["divisions"]);
     assert_eq!(sa["neighbour_rebuilds"], sb["neighbour_rebuilds"]);
-    for f in ["cells.csv", "timeseries.csv"] {
+    for f in ["cells.csv", "timeseries.csv", "cell_frames.csv"] {
         let (x, y) = (
             std::fs::read(a.join(f)).unwrap(),
             std::fs::read(b.join(f)).unwrap(),
@@ -122,6 +139,22 @@ fn assert_same_run(a: &Path, b: &Path) {
     assert_eq!(fa.len(), fb.len(), "frame counts");
     for (k, (x, y)) in fa.iter().zip(&fb).enumerate() {
         assert!(x == y, "trajectory frame {k} differs");
+    }
+    let (va, vb) = (a.join("vtk"), b.join("vtk"));
+    assert_eq!(
+        va.exists(),
+        vb.exists(),
+        "{} vs {}",
+        va.display(),
+        vb.display()
+    );
+    if va.exists() {
+        let (xa, xb) = (files(&va), files(&vb));
+        let names = |f: &[(String, Vec<u8>)]| f.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&xa), names(&xb), "VTK files");
+        for ((name, x), (_, y)) in xa.iter().zip(&xb) {
+            assert!(x == y, "vtk/{name} differs");
+        }
     }
 }
 
@@ -165,7 +198,8 @@ fn signal(child: &Child, sig: &str) {
 
 #[test]
 fn kill_9_at_random_moments_then_resume_equals_the_uninterrupted_run() {
-    let (reference, took) = reference("kill-ref");
+    // With the VTK series, which the resumed runs must continue alike.
+    let (reference, took) = reference("kill-ref", &["--vtk"]);
     let seed = std::env::var("CEDEM_KILL_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -184,7 +218,7 @@ fn kill_9_at_random_moments_then_resume_equals_the_uninterrupted_run() {
         let o = out.to_str().unwrap();
         // Alternate thread counts: the result does not depend on them.
         let threads = ["1", "2", "4"][trial % 3];
-        let mut child = spawn(&run_args(o, &["--threads", threads]));
+        let mut child = spawn(&run_args(o, &["--threads", threads, "--vtk"]));
         wait_for(&out.join(checkpoint::FILE_NAME), &mut child);
         std::thread::sleep(took.mul_f64(0.9 * rng.next()));
         if child.try_wait().unwrap().is_none() {
@@ -220,7 +254,7 @@ fn kill_9_at_random_moments_then_resume_equals_the_uninterrupted_run() {
 
 #[test]
 fn sigint_and_sigterm_write_a_checkpoint_and_say_how_to_resume() {
-    let (reference, took) = reference("sig-ref");
+    let (reference, took) = reference("sig-ref", &[]);
     for sig in ["-INT", "-TERM"] {
         let out = scratch(&format!("sig{sig}"));
         let o = out.to_str().unwrap();
@@ -349,7 +383,7 @@ fn resume_in_process_is_bit_identical_after_any_step() {
 
 #[test]
 fn a_full_disk_stops_the_run_and_keeps_the_checkpoint_and_whole_frames() {
-    let (reference, _) = reference("disk-ref");
+    let (reference, _) = reference("disk-ref", &["--vtk"]);
     let out = scratch("disk");
     std::fs::create_dir_all(&out).unwrap();
     let o = out.join("run");
@@ -361,7 +395,7 @@ fn a_full_disk_stops_the_run_and_keeps_the_checkpoint_and_whole_frames() {
         "trap '' XFSZ; ulimit -f 1200; exec '{}'",
         env!("CARGO_BIN_EXE_cedem")
     );
-    for a in run_args(os, &["--threads", "2"]) {
+    for a in run_args(os, &["--threads", "2", "--vtk"]) {
         cmd.push_str(&format!(" '{a}'"));
     }
     let r = Command::new("sh")

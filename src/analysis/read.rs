@@ -11,6 +11,7 @@
 
 use crate::config::{self, Scenario};
 use crate::model::Model;
+use crate::output::record::FrameRecord;
 use crate::tissue::{Cell, Tissue};
 use glam::DVec2;
 use hoomd_gsd::file_layer::{GsdFile, Mode};
@@ -83,6 +84,21 @@ impl RunData {
     /// Number of frames in the trajectory.
     pub fn n_frames(&self) -> usize {
         self.gsd.n_frames() as usize
+    }
+
+    /// Path of the trajectory, `DIR/trajectory.gsd`.
+    pub fn gsd_path(&self) -> PathBuf {
+        self.dir.join("trajectory.gsd")
+    }
+
+    /// The trajectory file, read-only.
+    pub fn gsd(&self) -> &GsdFile {
+        &self.gsd
+    }
+
+    /// Frame `frame` as stored: the values of every chunk.
+    pub fn record(&self, frame: usize) -> Result<FrameRecord, String> {
+        FrameRecord::read(&self.gsd, frame as u64, &self.gsd_path())
     }
 
     /// The frame index for `i`: `0..n` as is, negative counted from the end

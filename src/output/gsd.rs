@@ -51,15 +51,11 @@
 
 use crate::measure::Frame;
 use crate::model::Model;
+use crate::output::record::{FrameRecord, NAME_BYTES};
 use crate::tissue::Tissue;
-use glam::DVec2;
 use hoomd_gsd::file_layer::GsdFile;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-
-/// Bytes per type name in `particles/types` and `bonds/types` (including
-/// the terminating NUL), as `hoomd-gsd` writes them.
-const NAME_BYTES: usize = 64;
 
 /// Schema name and version written in the file header.
 const SCHEMA: (&str, (u16, u16)) = ("hoomd", (1, 4));
@@ -114,23 +110,6 @@ fn type_name(name: &str, path: &Path) -> Result<[u8; NAME_BYTES], String> {
     let mut out = [0u8; NAME_BYTES];
     out[..b.len()].copy_from_slice(b);
     Ok(out)
-}
-
-/// The position `p` in HOOMD box coordinates: folded into the box when
-/// periodic, then moved by `−L/2`.
-fn box_coords(model: &Model, p: DVec2) -> DVec2 {
-    model.domain.wrap(p) - 0.5 * model.domain.size
-}
-
-/// One coordinate in single precision, kept inside `[−L/2, L/2)` when
-/// periodic (rounding to `f32` may reach `+L/2`).
-fn coord_f32(x: f64, l: f64, periodic: bool) -> f32 {
-    let v = x as f32;
-    if periodic && v >= (0.5 * l) as f32 {
-        v - l as f32
-    } else {
-        v
-    }
 }
 
 impl Trajectory {
@@ -213,135 +192,88 @@ impl Trajectory {
     /// Appends one frame: the tissue's beads and ring bonds and the measures
     /// of `frame` (which must have been taken on this tissue).
     pub fn append(&mut self, tissue: &Tissue, model: &Model, frame: &Frame) -> Result<(), String> {
+        let rec = FrameRecord::of(tissue, model, frame)
+            .map_err(|e| format!("cannot write GSD trajectory {}: {e}", self.path.display()))?;
+        self.append_record(&rec)
+    }
+
+    /// Appends one frame: every chunk of the layout from `rec`.
+    pub fn append_record(&mut self, rec: &FrameRecord) -> Result<(), String> {
         let path = self.path.display().to_string();
-        let n = tissue.n_beads();
-        let nc = tissue.n_cells();
         let bad = |what: &str| format!("cannot write GSD trajectory {path}: {what}");
-        if frame.cells.len() != nc {
-            return Err(bad(&format!(
-                "the measures have {} cells, the tissue {nc}",
-                frame.cells.len()
-            )));
-        }
-        if tissue.vel.len() != n
-            || tissue.contact.len() != n
-            || tissue.next.len() != n
-            || tissue.bead_cell.len() != n
-        {
-            return Err(bad("the bead arrays differ in length"));
-        }
-        let n32 = u32::try_from(n).map_err(|_| bad("too many beads"))?;
-        let types = model
-            .types
+        rec.check().map_err(|e| bad(&e))?;
+        let n32 = u32::try_from(rec.position.len()).map_err(|_| bad("too many beads"))?;
+        let types = rec
+            .type_names
             .iter()
-            .map(|t| type_name(&t.name, &self.path))
+            .map(|t| type_name(t, &self.path))
             .collect::<Result<Vec<_>, _>>()?;
         let ring = type_name("ring", &self.path)?;
-
-        let dom = &model.domain;
-        let periodic = dom.periodic();
-        let size = dom.size;
-        let position: Vec<[f32; 3]> = tissue
-            .pos
-            .iter()
-            .map(|&p| {
-                let q = box_coords(model, p);
-                [
-                    coord_f32(q.x, size.x, periodic),
-                    coord_f32(q.y, size.y, periodic),
-                    0.0,
-                ]
-            })
-            .collect();
-        let cell_of = |b: usize| &tissue.cells[tissue.bead_cell[b] as usize];
+        let [lx, ly] = rec.box_size;
 
         let err =
             |e: &dyn std::error::Error| format!("cannot write GSD trajectory {path}: {}", chain(e));
         let f = &mut self.file;
         // Configuration.
-        f.write_scalars("configuration/step", [tissue.step])
+        f.write_scalars("configuration/step", [rec.step])
             .map_err(|e| err(&e))?;
         f.write_scalars("configuration/dimensions", [2u8])
             .map_err(|e| err(&e))?;
-        f.write_scalars(
-            "configuration/box",
-            [size.x as f32, size.y as f32, 1.0, 0.0, 0.0, 0.0],
-        )
-        .map_err(|e| err(&e))?;
+        f.write_scalars("configuration/box", [lx, ly, 1.0, 0.0, 0.0, 0.0])
+            .map_err(|e| err(&e))?;
         // Particles: one per bead.
         f.write_scalars("particles/N", [n32]).map_err(|e| err(&e))?;
         f.write_arrays("particles/types", types)
             .map_err(|e| err(&e))?;
-        f.write_scalars(
-            "particles/typeid",
-            (0..n).map(|b| u32::from(cell_of(b).type_id)),
-        )
-        .map_err(|e| err(&e))?;
-        f.write_arrays("particles/position", position)
+        f.write_scalars("particles/typeid", rec.bead_type.iter().copied())
+            .map_err(|e| err(&e))?;
+        f.write_arrays("particles/position", rec.position.iter().copied())
             .map_err(|e| err(&e))?;
         // Bonds: one per ring segment.
         f.write_scalars("bonds/N", [n32]).map_err(|e| err(&e))?;
         f.write_arrays("bonds/types", [ring]).map_err(|e| err(&e))?;
-        f.write_scalars("bonds/typeid", (0..n).map(|_| 0u32))
+        f.write_scalars("bonds/typeid", rec.bonds.iter().map(|_| 0u32))
             .map_err(|e| err(&e))?;
-        f.write_arrays(
-            "bonds/group",
-            tissue.next.iter().enumerate().map(|(i, &j)| [i as u32, j]),
-        )
-        .map_err(|e| err(&e))?;
+        f.write_arrays("bonds/group", rec.bonds.iter().copied())
+            .map_err(|e| err(&e))?;
         // Per-bead log data.
-        f.write_scalars("log/particles/cell_id", (0..n).map(|b| cell_of(b).id))
+        f.write_scalars("log/particles/cell_id", rec.bead_cell_id.iter().copied())
             .map_err(|e| err(&e))?;
-        f.write_arrays(
-            "log/particles/velocity",
-            tissue.vel.iter().map(|v| v.to_array()),
-        )
-        .map_err(|e| err(&e))?;
+        f.write_arrays("log/particles/velocity", rec.velocity.iter().copied())
+            .map_err(|e| err(&e))?;
         f.write_arrays(
             "log/particles/contact_force",
-            tissue.contact.iter().map(|v| v.to_array()),
+            rec.contact_force.iter().copied(),
         )
         .map_err(|e| err(&e))?;
         // Per-cell log data.
-        let cm = &frame.cells;
-        f.write_scalars("log/cells/id", cm.iter().map(|c| c.id))
+        let c = &rec.cells;
+        f.write_scalars("log/cells/id", c.id.iter().copied())
             .map_err(|e| err(&e))?;
-        f.write_scalars("log/cells/type_id", cm.iter().map(|c| u32::from(c.type_id)))
+        f.write_scalars("log/cells/type_id", c.type_id.iter().copied())
             .map_err(|e| err(&e))?;
-        f.write_scalars("log/cells/generation", cm.iter().map(|c| c.generation))
+        f.write_scalars("log/cells/generation", c.generation.iter().copied())
             .map_err(|e| err(&e))?;
-        f.write_scalars(
-            "log/cells/parent",
-            cm.iter().map(|c| {
-                c.parent
-                    .map_or(-1, |p| i64::try_from(p).unwrap_or(i64::MAX))
-            }),
-        )
-        .map_err(|e| err(&e))?;
-        f.write_scalars("log/cells/lineage", cm.iter().map(|c| c.lineage))
+        f.write_scalars("log/cells/parent", c.parent.iter().copied())
             .map_err(|e| err(&e))?;
-        f.write_scalars("log/cells/area", cm.iter().map(|c| c.area))
+        f.write_scalars("log/cells/lineage", c.lineage.iter().copied())
             .map_err(|e| err(&e))?;
-        f.write_scalars("log/cells/perimeter", cm.iter().map(|c| c.perimeter))
+        f.write_scalars("log/cells/area", c.area.iter().copied())
             .map_err(|e| err(&e))?;
-        f.write_arrays(
-            "log/cells/centroid",
-            cm.iter().map(|c| box_coords(model, c.centroid).to_array()),
-        )
-        .map_err(|e| err(&e))?;
-        f.write_scalars("log/cells/circularity", cm.iter().map(|c| c.circularity))
+        f.write_scalars("log/cells/perimeter", c.perimeter.iter().copied())
             .map_err(|e| err(&e))?;
-        f.write_scalars("log/cells/neighbours", cm.iter().map(|c| c.neighbours))
+        f.write_arrays("log/cells/centroid", c.centroid.iter().copied())
             .map_err(|e| err(&e))?;
-        f.write_scalars(
-            "log/cells/contact_force",
-            cm.iter().map(|c| c.contact_force),
-        )
-        .map_err(|e| err(&e))?;
+        f.write_scalars("log/cells/circularity", c.circularity.iter().copied())
+            .map_err(|e| err(&e))?;
+        f.write_scalars("log/cells/neighbours", c.neighbours.iter().copied())
+            .map_err(|e| err(&e))?;
+        f.write_scalars("log/cells/contact_force", c.contact_force.iter().copied())
+            .map_err(|e| err(&e))?;
         // Scalars.
-        f.write_scalars("log/time", [tissue.time])
+        f.write_scalars("log/time", [rec.time])
             .map_err(|e| err(&e))?;
-        f.write_scalars("log/coverage", [frame.coverage])
+        f.write_scalars("log/coverage", [rec.coverage])
             .map_err(|e| err(&e))?;
         f.end_frame().map_err(|e| err(&e))?;
         self.frames += 1;
@@ -371,6 +303,7 @@ mod tests {
     use super::*;
     use crate::config::Scenario;
     use crate::geometry::regular_polygon;
+    use glam::DVec2;
     use hoomd_gsd::file_layer::{DataType, Mode};
 
     fn temp_path(name: &str) -> PathBuf {

@@ -1,9 +1,12 @@
 //! Output formats: the resolved scenario, summary, time series and cell
-//! tables, the GSD trajectory and PNG snapshots. Every whole file is written
-//! atomically (temporary file, fsync, rename).
+//! tables, the GSD trajectory, the VTK series and PNG snapshots. Every
+//! whole file is written atomically (temporary file, fsync, rename). The
+//! layouts are described for users in `docs/formats.md`.
 
 pub mod gsd;
 pub mod movie;
 pub mod plot;
+pub mod record;
 pub mod render;
 pub mod tables;
+pub mod vtk;

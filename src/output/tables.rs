@@ -1,26 +1,20 @@
 //! Text outputs: `scenario.toml`, `summary.json`, `timeseries.csv`,
-//! `cells.csv`, and the atomic write they all go through.
+//! `cells.csv`, `cell_frames.csv`, and the atomic write the whole files go
+//! through.
 
 use crate::config::Scenario;
 use crate::measure::Frame;
 use crate::model::Model;
+use crate::output::record::FrameRecord;
+use hoomd_gsd::file_layer::GsdFile;
 use std::fmt::Write as _;
 use std::io::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same
 /// directory, fsync, then rename, so a reader never sees half a file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    let fail = |what: &str, e: std::io::Error| format!("cannot {what} {}: {e}", path.display());
-    let mut f = std::fs::File::create(&tmp).map_err(|e| fail("create", e))?;
-    f.write_all(bytes).map_err(|e| fail("write", e))?;
-    f.sync_all().map_err(|e| fail("sync", e))?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(|e| fail("rename onto", e))
+    write_atomic_with(path, |w| w.write_all(bytes))
 }
 
 /// The resolved scenario as TOML, every default filled in, with a header
@@ -104,6 +98,137 @@ pub fn cells_csv(frame: &Frame, model: &Model) -> String {
     s
 }
 
+/// Name of the per-frame cell table in a run directory.
+pub const CELL_FRAMES_NAME: &str = "cell_frames.csv";
+
+/// Header of `cell_frames.csv`.
+pub const CELL_FRAMES_HEADER: &str = "frame,time,step,id,type,generation,parent,lineage,area,perimeter,centroid_x,centroid_y,circularity,neighbours,contact_force\n";
+
+/// The rows of `cell_frames.csv` for GSD frame `k`: one per cell, in the
+/// order of `log/cells/id`, with the trajectory's values (centroids in box
+/// coordinates, centred on 0; `type` by name; `parent` empty for none).
+pub fn cell_frames_rows(k: u64, rec: &FrameRecord) -> String {
+    let c = &rec.cells;
+    let mut s = String::with_capacity(160 * c.len());
+    for i in 0..c.len() {
+        let parent = c.parent[i];
+        let name = rec
+            .type_names
+            .get(c.type_id[i] as usize)
+            .map_or("", String::as_str);
+        write!(
+            s,
+            "{k},{},{},{},{name},{},",
+            rec.time, rec.step, c.id[i], c.generation[i]
+        )
+        .unwrap();
+        if parent >= 0 {
+            write!(s, "{parent}").unwrap();
+        }
+        writeln!(
+            s,
+            ",{},{},{},{},{},{},{},{}",
+            c.lineage[i],
+            c.area[i],
+            c.perimeter[i],
+            c.centroid[i][0],
+            c.centroid[i][1],
+            c.circularity[i],
+            c.neighbours[i],
+            c.contact_force[i]
+        )
+        .unwrap();
+    }
+    s
+}
+
+/// `cell_frames.csv` being written: rows are appended frame by frame (not
+/// rewritten), synced at every checkpoint. [`CellFrames::rebuild`] writes
+/// the file anew from the trajectory (`cedem resume`, `cedem convert`), so
+/// whatever a crash left in it, a resumed run's table holds exactly the
+/// trajectory's frames.
+#[derive(Debug)]
+pub struct CellFrames {
+    file: std::fs::File,
+    path: PathBuf,
+}
+
+impl CellFrames {
+    /// Starts the table at `path` (replacing any file there) with its header.
+    pub fn create(path: &Path) -> Result<CellFrames, String> {
+        write_atomic(path, CELL_FRAMES_HEADER.as_bytes())?;
+        Self::open_append(path)
+    }
+
+    /// Rewrites the table at `path` atomically from the first `keep` frames
+    /// of the trajectory `gsd` (at `gsd_path`), then opens it to append the
+    /// frames after them.
+    pub fn rebuild(
+        path: &Path,
+        gsd: &GsdFile,
+        gsd_path: &Path,
+        keep: u64,
+    ) -> Result<CellFrames, String> {
+        write_atomic_with(path, |w| {
+            w.write_all(CELL_FRAMES_HEADER.as_bytes())?;
+            for k in 0..keep {
+                let rec = FrameRecord::read(gsd, k, gsd_path).map_err(std::io::Error::other)?;
+                w.write_all(cell_frames_rows(k, &rec).as_bytes())?;
+            }
+            Ok(())
+        })?;
+        Self::open_append(path)
+    }
+
+    fn open_append(path: &Path) -> Result<CellFrames, String> {
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+        Ok(CellFrames {
+            file,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// Appends the rows of GSD frame `k`.
+    pub fn append(&mut self, k: u64, rec: &FrameRecord) -> Result<(), String> {
+        self.file
+            .write_all(cell_frames_rows(k, rec).as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", self.path.display()))
+    }
+
+    /// Syncs the rows written so far to disk.
+    pub fn sync(&mut self) -> Result<(), String> {
+        self.file
+            .sync_data()
+            .map_err(|e| format!("cannot sync {}: {e}", self.path.display()))
+    }
+}
+
+/// Writes a file atomically through a buffered writer: `fill` writes the
+/// contents into a temporary file in the same directory, which is synced
+/// and renamed onto `path`. For files too large to build in memory first.
+pub fn write_atomic_with(
+    path: &Path,
+    fill: impl FnOnce(&mut std::io::BufWriter<&std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), String> {
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    let fail = |what: &str, e: std::io::Error| format!("cannot {what} {}: {e}", path.display());
+    let f = std::fs::File::create(&tmp).map_err(|e| fail("create", e))?;
+    {
+        let mut w = std::io::BufWriter::new(&f);
+        fill(&mut w).map_err(|e| fail("write", e))?;
+        w.flush().map_err(|e| fail("write", e))?;
+    }
+    f.sync_all().map_err(|e| fail("sync", e))?;
+    drop(f);
+    std::fs::rename(&tmp, path).map_err(|e| fail("rename onto", e))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -116,6 +241,92 @@ mod tests {
         let text = scenario_toml(&s).unwrap();
         let back = crate::config::load_str("scenario.toml", &text, &[]).unwrap();
         assert_eq!(back, s);
+    }
+
+    fn record() -> FrameRecord {
+        use crate::output::record::CellColumns;
+        FrameRecord {
+            step: 20,
+            time: 0.125,
+            type_names: vec!["stiff".into(), "soft".into()],
+            cells: CellColumns {
+                id: vec![3, 8],
+                type_id: vec![1, 0],
+                generation: vec![0, 2],
+                parent: vec![-1, 3],
+                lineage: vec![3, 3],
+                area: vec![2.5, 1.0 / 3.0],
+                perimeter: vec![6.0, 4.25],
+                centroid: vec![[-1.5, 2.0], [0.1, -5.75]],
+                circularity: vec![0.87, 0.5],
+                neighbours: vec![1, 0],
+                contact_force: vec![12.0, 0.0],
+            },
+            ..FrameRecord::default()
+        }
+    }
+
+    #[test]
+    fn cell_frames_rows_are_exact() {
+        let rows = cell_frames_rows(4, &record());
+        assert_eq!(
+            rows,
+            "4,0.125,20,3,soft,0,,3,2.5,6,-1.5,2,0.87,1,12\n\
+             4,0.125,20,8,stiff,2,3,3,0.3333333333333333,4.25,0.1,-5.75,0.5,0,0\n"
+        );
+        let cols = CELL_FRAMES_HEADER.trim_end().split(',').count();
+        for line in rows.lines() {
+            assert_eq!(line.split(',').count(), cols, "{line}");
+        }
+    }
+
+    #[test]
+    fn cell_frames_append_then_rebuild_from_the_trajectory() {
+        let dir = std::env::temp_dir().join(format!("cedem-cellframes-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let model = Model::from_scenario(&Scenario::default());
+        let mut t = crate::tissue::Tissue::default();
+        let ring = crate::geometry::regular_polygon(glam::DVec2::new(4.0, 4.0), 0.8, 10, 0.0);
+        let cell = t.new_cell(0, 0, None, None);
+        t.push_cell(cell, &ring, &[glam::DVec2::ZERO; 10]);
+        let gsd_path = dir.join("t.gsd");
+        let csv = dir.join(CELL_FRAMES_NAME);
+        let mut traj = crate::output::gsd::Trajectory::create(&gsd_path, &model).unwrap();
+        let mut table = CellFrames::create(&csv).unwrap();
+        for k in 0..3u64 {
+            t.time = k as f64;
+            t.step = 10 * k;
+            let f = crate::measure::measure(&t, &model, 0.05);
+            let rec = FrameRecord::of(&t, &model, &f).unwrap();
+            traj.append_record(&rec).unwrap();
+            table.append(k, &rec).unwrap();
+        }
+        traj.close().unwrap();
+        table.sync().unwrap();
+        drop(table);
+        let full = std::fs::read_to_string(&csv).unwrap();
+        assert!(full.starts_with(CELL_FRAMES_HEADER));
+        assert_eq!(full.lines().count(), 4);
+        assert!(
+            full.lines()
+                .nth(3)
+                .unwrap()
+                .starts_with("2,2,20,0,stiff,0,,0,")
+        );
+        // A crash left half a row of a frame after the checkpoint's two.
+        std::fs::write(&csv, format!("{full}3,3,30,0,sti")).unwrap();
+        let gsd = GsdFile::open(&gsd_path, hoomd_gsd::file_layer::Mode::Read).unwrap();
+        let mut table = CellFrames::rebuild(&csv, &gsd, &gsd_path, 2).unwrap();
+        let two: String = full.lines().take(3).map(|l| format!("{l}\n")).collect();
+        assert_eq!(std::fs::read_to_string(&csv).unwrap(), two);
+        // Appending after the rebuild gives the table written in one go.
+        let rec = FrameRecord::read(&gsd, 2, &gsd_path).unwrap();
+        table.append(2, &rec).unwrap();
+        drop(table);
+        assert_eq!(std::fs::read_to_string(&csv).unwrap(), full);
+        drop(gsd);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -1,0 +1,475 @@
+//! One output frame as the trajectory stores it: the values of every chunk
+//! of the GSD layout ([`crate::output::gsd`]), in the file's types.
+//!
+//! A run builds the record of each frame once ([`FrameRecord::of`]) and
+//! writes it to every format: `trajectory.gsd`, `cell_frames.csv` and the
+//! VTK series. `cedem convert` and `cedem resume` read the same record back
+//! from the GSD file ([`FrameRecord::read`]). So a table or VTK file written
+//! during a run and one converted from its trajectory afterwards hold the
+//! same bytes: both are functions of the record, and the record read back
+//! equals the record written.
+
+use crate::measure::Frame;
+use crate::model::Model;
+use crate::output::gsd::chain;
+use crate::tissue::Tissue;
+use glam::DVec2;
+use hoomd_gsd::file_layer::GsdFile;
+use std::path::Path;
+
+/// Bytes per type name in `particles/types` and `bonds/types` (including
+/// the terminating NUL), as `hoomd-gsd` writes them.
+pub const NAME_BYTES: usize = 64;
+
+/// The per-cell chunks `log/cells/*` of one frame, one entry per cell in
+/// storage order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CellColumns {
+    /// `log/cells/id`.
+    pub id: Vec<u64>,
+    /// `log/cells/type_id`: index into [`FrameRecord::type_names`].
+    pub type_id: Vec<u32>,
+    /// `log/cells/generation`.
+    pub generation: Vec<u32>,
+    /// `log/cells/parent`: the mother's id, −1 for none.
+    pub parent: Vec<i64>,
+    /// `log/cells/lineage`: id of the root ancestor.
+    pub lineage: Vec<u64>,
+    /// `log/cells/area` [length²].
+    pub area: Vec<f64>,
+    /// `log/cells/perimeter` [length].
+    pub perimeter: Vec<f64>,
+    /// `log/cells/centroid`, box coordinates (centred on 0).
+    pub centroid: Vec<[f64; 2]>,
+    /// `log/cells/circularity` `4πA/L²`.
+    pub circularity: Vec<f64>,
+    /// `log/cells/neighbours`.
+    pub neighbours: Vec<u32>,
+    /// `log/cells/contact_force` [force].
+    pub contact_force: Vec<f64>,
+}
+
+impl CellColumns {
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.id.len()
+    }
+
+    /// Whether there is no cell.
+    pub fn is_empty(&self) -> bool {
+        self.id.is_empty()
+    }
+}
+
+/// One frame's chunks (see the [module documentation](self)).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FrameRecord {
+    /// `configuration/step`.
+    pub step: u64,
+    /// `log/time`.
+    pub time: f64,
+    /// `log/coverage`.
+    pub coverage: f64,
+    /// `configuration/box`: `Lx`, `Ly`.
+    pub box_size: [f32; 2],
+    /// `particles/types`: the cell type names, by type id.
+    pub type_names: Vec<String>,
+    /// `particles/position`: box coordinates (folded into the box when
+    /// periodic, centred on 0), z = 0.
+    pub position: Vec<[f32; 3]>,
+    /// `particles/typeid`: the type of each bead's cell.
+    pub bead_type: Vec<u32>,
+    /// `bonds/group`: `(i, next[i])` for every bead `i`.
+    pub bonds: Vec<[u32; 2]>,
+    /// `log/particles/cell_id`.
+    pub bead_cell_id: Vec<u64>,
+    /// `log/particles/velocity`.
+    pub velocity: Vec<[f64; 2]>,
+    /// `log/particles/contact_force`: the contact force from other cells.
+    pub contact_force: Vec<[f64; 2]>,
+    /// `log/cells/*`.
+    pub cells: CellColumns,
+}
+
+/// The position `p` in HOOMD box coordinates: folded into the box when
+/// periodic, then moved by `−L/2`.
+pub fn box_coords(model: &Model, p: DVec2) -> DVec2 {
+    model.domain.wrap(p) - 0.5 * model.domain.size
+}
+
+/// One coordinate in single precision, kept inside `[−L/2, L/2)` when
+/// periodic (rounding to `f32` may reach `+L/2`).
+fn coord_f32(x: f64, l: f64, periodic: bool) -> f32 {
+    let v = x as f32;
+    if periodic && v >= (0.5 * l) as f32 {
+        v - l as f32
+    } else {
+        v
+    }
+}
+
+impl FrameRecord {
+    /// The record of a frame of the run: the tissue's beads and ring bonds
+    /// and the measures of `frame` (which must have been taken on this
+    /// tissue).
+    pub fn of(tissue: &Tissue, model: &Model, frame: &Frame) -> Result<FrameRecord, String> {
+        let n = tissue.n_beads();
+        let nc = tissue.n_cells();
+        if frame.cells.len() != nc {
+            return Err(format!(
+                "the measures have {} cells, the tissue {nc}",
+                frame.cells.len()
+            ));
+        }
+        if tissue.vel.len() != n
+            || tissue.contact.len() != n
+            || tissue.next.len() != n
+            || tissue.bead_cell.len() != n
+        {
+            return Err("the bead arrays differ in length".into());
+        }
+        if u32::try_from(n).is_err() {
+            return Err("too many beads".into());
+        }
+        let dom = &model.domain;
+        let (periodic, size) = (dom.periodic(), dom.size);
+        let cell_of = |b: usize| &tissue.cells[tissue.bead_cell[b] as usize];
+        let cm = &frame.cells;
+        Ok(FrameRecord {
+            step: tissue.step,
+            time: tissue.time,
+            coverage: frame.coverage,
+            box_size: [size.x as f32, size.y as f32],
+            type_names: model.types.iter().map(|t| t.name.clone()).collect(),
+            position: tissue
+                .pos
+                .iter()
+                .map(|&p| {
+                    let q = box_coords(model, p);
+                    [
+                        coord_f32(q.x, size.x, periodic),
+                        coord_f32(q.y, size.y, periodic),
+                        0.0,
+                    ]
+                })
+                .collect(),
+            bead_type: (0..n).map(|b| u32::from(cell_of(b).type_id)).collect(),
+            bonds: tissue
+                .next
+                .iter()
+                .enumerate()
+                .map(|(i, &j)| [i as u32, j])
+                .collect(),
+            bead_cell_id: (0..n).map(|b| cell_of(b).id).collect(),
+            velocity: tissue.vel.iter().map(|v| v.to_array()).collect(),
+            contact_force: tissue.contact.iter().map(|v| v.to_array()).collect(),
+            cells: CellColumns {
+                id: cm.iter().map(|c| c.id).collect(),
+                type_id: cm.iter().map(|c| u32::from(c.type_id)).collect(),
+                generation: cm.iter().map(|c| c.generation).collect(),
+                parent: cm
+                    .iter()
+                    .map(|c| {
+                        c.parent
+                            .map_or(-1, |p| i64::try_from(p).unwrap_or(i64::MAX))
+                    })
+                    .collect(),
+                lineage: cm.iter().map(|c| c.lineage).collect(),
+                area: cm.iter().map(|c| c.area).collect(),
+                perimeter: cm.iter().map(|c| c.perimeter).collect(),
+                centroid: cm
+                    .iter()
+                    .map(|c| box_coords(model, c.centroid).to_array())
+                    .collect(),
+                circularity: cm.iter().map(|c| c.circularity).collect(),
+                neighbours: cm.iter().map(|c| c.neighbours).collect(),
+                contact_force: cm.iter().map(|c| c.contact_force).collect(),
+            },
+        })
+    }
+
+    /// Reads frame `frame` of the GSD file `gsd` (at `path`, for messages).
+    pub fn read(gsd: &GsdFile, frame: u64, path: &Path) -> Result<FrameRecord, String> {
+        let r = Reader { gsd, frame, path };
+        let bx: Vec<f32> = r.scalars("configuration/box")?;
+        if bx.len() < 2 {
+            return Err(r.bad("configuration/box", "fewer than 2 values"));
+        }
+        let rec = FrameRecord {
+            step: r.scalar("configuration/step")?,
+            time: r.scalar("log/time")?,
+            coverage: r.scalar("log/coverage")?,
+            box_size: [bx[0], bx[1]],
+            type_names: r.names("particles/types")?,
+            position: r.arrays("particles/position")?,
+            bead_type: r.scalars("particles/typeid")?,
+            bonds: r.arrays("bonds/group")?,
+            bead_cell_id: r.scalars("log/particles/cell_id")?,
+            velocity: r.arrays("log/particles/velocity")?,
+            contact_force: r.arrays("log/particles/contact_force")?,
+            cells: CellColumns {
+                id: r.scalars("log/cells/id")?,
+                type_id: r.scalars("log/cells/type_id")?,
+                generation: r.scalars("log/cells/generation")?,
+                parent: r.scalars("log/cells/parent")?,
+                lineage: r.scalars("log/cells/lineage")?,
+                area: r.scalars("log/cells/area")?,
+                perimeter: r.scalars("log/cells/perimeter")?,
+                centroid: r.arrays("log/cells/centroid")?,
+                circularity: r.scalars("log/cells/circularity")?,
+                neighbours: r.scalars("log/cells/neighbours")?,
+                contact_force: r.scalars("log/cells/contact_force")?,
+            },
+        };
+        rec.check()
+            .map_err(|e| format!("frame {frame} of {}: {e}", path.display()))?;
+        Ok(rec)
+    }
+
+    /// Reads only `log/time` of frame `frame`.
+    pub fn read_time(gsd: &GsdFile, frame: u64, path: &Path) -> Result<f64, String> {
+        Reader { gsd, frame, path }.scalar("log/time")
+    }
+
+    /// Checks that the per-bead and per-cell arrays agree in length and that
+    /// every type id names a type.
+    pub fn check(&self) -> Result<(), String> {
+        let n = self.position.len();
+        let per_bead = [
+            ("particles/typeid", self.bead_type.len()),
+            ("bonds/group", self.bonds.len()),
+            ("log/particles/cell_id", self.bead_cell_id.len()),
+            ("log/particles/velocity", self.velocity.len()),
+            ("log/particles/contact_force", self.contact_force.len()),
+        ];
+        for (name, len) in per_bead {
+            if len != n {
+                return Err(format!("{name} has {len} entries for {n} beads"));
+            }
+        }
+        let c = &self.cells;
+        let nc = c.id.len();
+        let per_cell = [
+            ("type_id", c.type_id.len()),
+            ("generation", c.generation.len()),
+            ("parent", c.parent.len()),
+            ("lineage", c.lineage.len()),
+            ("area", c.area.len()),
+            ("perimeter", c.perimeter.len()),
+            ("centroid", c.centroid.len()),
+            ("circularity", c.circularity.len()),
+            ("neighbours", c.neighbours.len()),
+            ("contact_force", c.contact_force.len()),
+        ];
+        for (name, len) in per_cell {
+            if len != nc {
+                return Err(format!("log/cells/{name} has {len} entries for {nc} cells"));
+            }
+        }
+        if let Some(t) = c
+            .type_id
+            .iter()
+            .find(|&&t| t as usize >= self.type_names.len())
+        {
+            return Err(format!(
+                "type id {t} but {} type names",
+                self.type_names.len()
+            ));
+        }
+        Ok(())
+    }
+
+    /// The beads of each cell in ring order, cells in the order of
+    /// `log/cells/id`: from the cell's first bead (lowest index), following
+    /// `bonds/group` until the ring closes.
+    pub fn rings(&self) -> Result<Vec<Vec<u32>>, String> {
+        let n = self.position.len();
+        let mut next = vec![u32::MAX; n];
+        for &[i, j] in &self.bonds {
+            if (i as usize) < n && (j as usize) < n {
+                next[i as usize] = j;
+            }
+        }
+        let index: std::collections::HashMap<u64, usize> = self
+            .cells
+            .id
+            .iter()
+            .enumerate()
+            .map(|(k, &id)| (id, k))
+            .collect();
+        let mut first = vec![usize::MAX; self.cells.len()];
+        let mut count = vec![0usize; self.cells.len()];
+        for (b, id) in self.bead_cell_id.iter().enumerate() {
+            let c = *index
+                .get(id)
+                .ok_or_else(|| format!("bead {b} belongs to cell {id}, which is not listed"))?;
+            if first[c] == usize::MAX {
+                first[c] = b;
+            }
+            count[c] += 1;
+        }
+        let mut rings = Vec::with_capacity(self.cells.len());
+        for (c, &id) in self.cells.id.iter().enumerate() {
+            if count[c] == 0 {
+                return Err(format!("cell {id} has no bead"));
+            }
+            let mut ring = Vec::with_capacity(count[c]);
+            let mut b = first[c];
+            for _ in 0..count[c] {
+                if self.bead_cell_id[b] != id {
+                    return Err(format!(
+                        "the ring of cell {id} runs into bead {b} of cell {}",
+                        self.bead_cell_id[b]
+                    ));
+                }
+                ring.push(b as u32);
+                b = next[b] as usize;
+                if b >= n {
+                    return Err(format!("a bead of cell {id} has no bond"));
+                }
+            }
+            if b != first[c] {
+                return Err(format!("the ring of cell {id} is not closed"));
+            }
+            rings.push(ring);
+        }
+        Ok(rings)
+    }
+}
+
+/// Reads the chunks of one frame, with messages naming file, frame and chunk.
+struct Reader<'a> {
+    gsd: &'a GsdFile,
+    frame: u64,
+    path: &'a Path,
+}
+
+impl Reader<'_> {
+    fn bad(&self, name: &str, what: &str) -> String {
+        format!(
+            "cannot read chunk {name} of frame {} of {}: {what}",
+            self.frame,
+            self.path.display()
+        )
+    }
+
+    fn scalars<T: hoomd_gsd::file_layer::Type>(&self, name: &str) -> Result<Vec<T>, String> {
+        Ok(self
+            .gsd
+            .iter_scalars::<T>(self.frame, name)
+            .map_err(|e| self.bad(name, &chain(&e)))?
+            .collect())
+    }
+
+    fn scalar<T: hoomd_gsd::file_layer::Type>(&self, name: &str) -> Result<T, String> {
+        self.gsd
+            .iter_scalars::<T>(self.frame, name)
+            .map_err(|e| self.bad(name, &chain(&e)))?
+            .next()
+            .ok_or_else(|| self.bad(name, "empty"))
+    }
+
+    fn arrays<T: hoomd_gsd::file_layer::Type, const M: usize>(
+        &self,
+        name: &str,
+    ) -> Result<Vec<[T; M]>, String> {
+        Ok(self
+            .gsd
+            .iter_arrays::<T, M>(self.frame, name)
+            .map_err(|e| self.bad(name, &chain(&e)))?
+            .collect())
+    }
+
+    fn names(&self, name: &str) -> Result<Vec<String>, String> {
+        self.arrays::<u8, NAME_BYTES>(name)?
+            .into_iter()
+            .map(|a| {
+                let end = a.iter().position(|&b| b == 0).unwrap_or(NAME_BYTES);
+                String::from_utf8(a[..end].to_vec())
+                    .map_err(|_| self.bad(name, "a name is not UTF-8"))
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Scenario;
+    use crate::geometry::regular_polygon;
+    use crate::output::gsd::Trajectory;
+    use hoomd_gsd::file_layer::Mode;
+
+    /// Three cells, the last a daughter of the first; one straddles x = Lx.
+    fn tissue() -> Tissue {
+        let mut t = Tissue::default();
+        for (type_id, c, n) in [
+            (0u16, DVec2::new(3.0, 3.0), 10usize),
+            (1, DVec2::new(11.7, 6.0), 12),
+            (1, DVec2::new(6.0, 10.0), 8),
+        ] {
+            let ring = regular_polygon(c, 0.8, n, 0.1);
+            let vel: Vec<DVec2> = (0..n).map(|k| DVec2::new(k as f64, 1.0)).collect();
+            let parent = (type_id == 1 && n == 8).then_some(0);
+            let cell = t.new_cell(type_id, u32::from(parent.is_some()), parent, parent);
+            t.push_cell(cell, &ring, &vel);
+        }
+        t.contact = (0..t.n_beads())
+            .map(|b| DVec2::new(b as f64, 0.5))
+            .collect();
+        t.time = 0.75;
+        t.step = 150;
+        t
+    }
+
+    /// The record read back from the GSD file equals the record written,
+    /// every field and every bit.
+    #[test]
+    fn record_round_trips_through_the_gsd_file() {
+        let model = Model::from_scenario(&Scenario::default());
+        let t = tissue();
+        let frame = crate::measure::measure(&t, &model, 0.05);
+        let rec = FrameRecord::of(&t, &model, &frame).unwrap();
+        assert_eq!(rec.cells.parent, [-1, -1, 0]);
+        assert_eq!(rec.type_names, ["stiff", "soft"]);
+        assert_eq!(rec.bonds[9], [9, 0]);
+        let path = std::env::temp_dir().join(format!("cedem-record-{}.gsd", std::process::id()));
+        let mut traj = Trajectory::create(&path, &model).unwrap();
+        traj.append_record(&rec).unwrap();
+        traj.close().unwrap();
+        let gsd = GsdFile::open(&path, Mode::Read).unwrap();
+        let back = FrameRecord::read(&gsd, 0, &path).unwrap();
+        assert_eq!(back, rec);
+        assert_eq!(FrameRecord::read_time(&gsd, 0, &path).unwrap(), 0.75);
+        let e = FrameRecord::read(&gsd, 1, &path).unwrap_err();
+        assert!(
+            e.contains("frame 1") && e.contains("configuration/box"),
+            "{e}"
+        );
+        drop(gsd);
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn rings_follow_the_bonds_and_reject_broken_ones() {
+        let model = Model::from_scenario(&Scenario::default());
+        let t = tissue();
+        let frame = crate::measure::measure(&t, &model, 0.05);
+        let mut rec = FrameRecord::of(&t, &model, &frame).unwrap();
+        let rings = rec.rings().unwrap();
+        assert_eq!(rings.len(), 3);
+        assert_eq!(rings[1], (10..22).collect::<Vec<u32>>());
+        // Beads of a ring in another storage order: still found in bond order.
+        rec.bonds[10] = [10, 12];
+        rec.bonds[12] = [12, 11];
+        rec.bonds[11] = [11, 13];
+        assert_eq!(rec.rings().unwrap()[1][..4], [10, 12, 11, 13]);
+        // A bond into another cell's bead.
+        rec.bonds[3] = [3, 15];
+        let e = rec.rings().unwrap_err();
+        assert!(e.contains("cell 0"), "{e}");
+        // A length mismatch is caught by check().
+        rec.velocity.pop();
+        assert!(rec.check().unwrap_err().contains("velocity"));
+    }
+}
