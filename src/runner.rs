@@ -5,12 +5,14 @@
 use crate::checkpoint::{self, Schedule, Status};
 use crate::config::Scenario;
 use crate::measure::{self, Frame};
-use crate::output::gsd::Trajectory;
+use crate::model::Domain;
+use crate::output::gsd::{Trajectory, chain};
 use crate::output::record::FrameRecord;
 use crate::output::render::{RenderOptions, render_png};
 use crate::output::tables::{self, CellFrames};
 use crate::output::vtk::{self, Series};
 use crate::simulation::{BlowUp, Simulation};
+use hoomd_gsd::file_layer::{GsdFile, Mode};
 use serde_json::json;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -163,8 +165,8 @@ fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<
     } else {
         None
     };
-    let tables = Tables { cell_frames, vtk };
-    let mut s = Session::new(opts, sim, traj, series, tables, Schedule::default());
+    let per_frame = PerFrame { cell_frames, vtk };
+    let mut s = Session::new(opts, sim, traj, series, per_frame, Schedule::default());
     s.record()?;
     s.schedule.frames = 1;
     s.schedule.last_frame_step = 0;
@@ -216,11 +218,11 @@ fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeErr
         .map_err(|e| refused(format!("cannot resume: {e}")))?;
     tables::write_atomic(&dir.join("timeseries.csv"), series.as_bytes())
         .map_err(ResumeError::Failed)?;
-    let tables = resume_tables(dir, &traj_path, schedule.frames, &sim.model.domain)
+    let per_frame = resume_per_frame(dir, &traj_path, schedule.frames, &sim.model.domain)
         .map_err(ResumeError::Failed)?;
     let traj = Trajectory::open_append(&traj_path).map_err(refused)?;
     let resumed_from = sim.tissue.step;
-    let mut s = Session::new(opts, sim, traj, series, tables, schedule);
+    let mut s = Session::new(opts, sim, traj, series, per_frame, schedule);
     s.last_checkpoint = Some((s.sim.tissue.step, s.sim.tissue.time));
     let ran = match status {
         Status::Running | Status::Interrupted => s.drive().map_err(ResumeError::Failed)?,
@@ -235,20 +237,14 @@ fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeErr
 /// The outputs of a resumed run that are rebuilt from its trajectory's
 /// first `keep` frames (after the truncation to the checkpoint):
 /// `cell_frames.csv`, and the VTK series if the run has one.
-fn resume_tables(
+fn resume_per_frame(
     dir: &Path,
     traj_path: &Path,
     keep: u64,
-    domain: &crate::model::Domain,
-) -> Result<Tables, String> {
-    let gsd = hoomd_gsd::file_layer::GsdFile::open(traj_path, hoomd_gsd::file_layer::Mode::Read)
-        .map_err(|e| {
-            format!(
-                "cannot open {}: {}",
-                traj_path.display(),
-                crate::output::gsd::chain(&e)
-            )
-        })?;
+    domain: &Domain,
+) -> Result<PerFrame, String> {
+    let gsd = GsdFile::open(traj_path, Mode::Read)
+        .map_err(|e| format!("cannot open {}: {}", traj_path.display(), chain(&e)))?;
     let cell_frames =
         CellFrames::rebuild(&dir.join(tables::CELL_FRAMES_NAME), &gsd, traj_path, keep)?;
     let vdir = dir.join(vtk::DIR_NAME);
@@ -257,11 +253,11 @@ fn resume_tables(
     } else {
         None
     };
-    Ok(Tables { cell_frames, vtk })
+    Ok(PerFrame { cell_frames, vtk })
 }
 
 /// The per-frame outputs beside the trajectory and the time series.
-struct Tables {
+struct PerFrame {
     /// `cell_frames.csv`.
     cell_frames: CellFrames,
     /// The VTK series, when the run writes one.
@@ -292,7 +288,7 @@ struct Session<'a> {
     /// `None` once a write failed: the file is never touched again.
     traj: Option<Trajectory>,
     series: String,
-    tables: Tables,
+    per_frame: PerFrame,
     schedule: Schedule,
     /// The last frame measured (and recorded).
     frame: Option<Frame>,
@@ -306,7 +302,7 @@ impl<'a> Session<'a> {
         sim: Simulation,
         traj: Trajectory,
         series: String,
-        tables: Tables,
+        per_frame: PerFrame,
         schedule: Schedule,
     ) -> Self {
         Session {
@@ -314,7 +310,7 @@ impl<'a> Session<'a> {
             sim,
             traj: Some(traj),
             series,
-            tables,
+            per_frame,
             schedule,
             frame: None,
             last_checkpoint: None,
@@ -384,8 +380,8 @@ impl<'a> Session<'a> {
         self.frame = Some(frame);
         let written =
             tables::write_atomic(&self.out().join("timeseries.csv"), self.series.as_bytes())
-                .and_then(|()| self.tables.cell_frames.append(k, &rec))
-                .and_then(|()| match self.tables.vtk.as_mut() {
+                .and_then(|()| self.per_frame.cell_frames.append(k, &rec))
+                .and_then(|()| match self.per_frame.vtk.as_mut() {
                     Some(v) if v.frames() as u64 != k => Err(format!(
                         "the VTK series in {} has {} frames, the trajectory {k}",
                         v.dir().display(),
@@ -410,7 +406,7 @@ impl<'a> Session<'a> {
             self.poison();
             return Err(self.context(e));
         }
-        self.tables
+        self.per_frame
             .cell_frames
             .sync()
             .map_err(|e| self.context(e))?;

@@ -114,6 +114,7 @@ fn every_scenario_runs_briefly_and_writes_its_outputs() {
             "summary.json",
             "timeseries.csv",
             "cells.csv",
+            "cell_frames.csv",
             "trajectory.gsd",
             "final.png",
         ] {

@@ -41,7 +41,11 @@
 //!
 //! Every chunk is written in every frame: the HOOMD reader substitutes
 //! frame 0's data for a missing chunk, which would be wrong when the bead or
-//! cell count changes.
+//! cell count changes. The values of a frame are those of one
+//! [`FrameRecord`], which the other per-frame formats are written from too.
+//! `docs/formats.md` describes the layout for users (meaning and units of
+//! each chunk, how to open it); the `chunk_layout` test checks that its
+//! table, this one and the written file agree.
 //!
 //! The file is written through the GSD file layer of `hoomd-gsd`
 //! ([`GsdFile`]) with schema `hoomd` 1.4, the version `HoomdGsdFile` writes:
@@ -492,20 +496,11 @@ mod tests {
         std::fs::remove_file(&path).unwrap();
     }
 
-    /// Every chunk of the documented layout, with its type and shape.
-    #[test]
-    fn chunk_layout() {
-        let model = Model::from_scenario(&Scenario::default());
-        let path = temp_path("layout");
-        let t = tissue();
-        let mut traj = Trajectory::create(&path, &model).unwrap();
-        traj.append(&t, &model, &crate::measure::measure(&t, &model, 0.05))
-            .unwrap();
-        traj.close().unwrap();
-        let f = GsdFile::open(&path, Mode::Read).unwrap();
-        let (nb, nc) = (22u64, 2u64);
+    /// Every chunk of the layout, with its type and shape, for `nb` beads,
+    /// `nc` cells and two types.
+    fn layout(nb: u64, nc: u64) -> Vec<(&'static str, DataType, u64, u32)> {
         use DataType::*;
-        let layout: &[(&str, DataType, u64, u32)] = &[
+        vec![
             ("configuration/step", U64, 1, 1),
             ("configuration/dimensions", U8, 1, 1),
             ("configuration/box", F32, 6, 1),
@@ -533,8 +528,22 @@ mod tests {
             ("log/cells/contact_force", F64, nc, 1),
             ("log/time", F64, 1, 1),
             ("log/coverage", F64, 1, 1),
-        ];
-        for (name, ty, rows, cols) in layout {
+        ]
+    }
+
+    /// Every chunk of the documented layout, with its type and shape.
+    #[test]
+    fn chunk_layout() {
+        let model = Model::from_scenario(&Scenario::default());
+        let path = temp_path("layout");
+        let t = tissue();
+        let mut traj = Trajectory::create(&path, &model).unwrap();
+        traj.append(&t, &model, &crate::measure::measure(&t, &model, 0.05))
+            .unwrap();
+        traj.close().unwrap();
+        let f = GsdFile::open(&path, Mode::Read).unwrap();
+        let layout = layout(22, 2);
+        for (name, ty, rows, cols) in &layout {
             let e = f
                 .find_chunk(0, name)
                 .unwrap_or_else(|| panic!("missing {name}"));
@@ -544,6 +553,39 @@ mod tests {
         assert_eq!(f.name_id().len(), layout.len());
         drop(f);
         std::fs::remove_file(&path).unwrap();
+    }
+
+    /// The table of this module's documentation and the one of
+    /// docs/formats.md list the chunks of the layout, in its order, with
+    /// its types.
+    #[test]
+    fn documented_tables_match_the_layout() {
+        let want: Vec<(String, String)> = layout(1, 1)
+            .iter()
+            .map(|(name, ty, _, _)| (name.to_string(), format!("{ty:?}").to_lowercase()))
+            .collect();
+        let table = |text: &str, prefix: &str| -> Vec<(String, String)> {
+            text.lines()
+                .filter_map(|l| l.strip_prefix(prefix))
+                .filter_map(|l| l.strip_prefix("| `"))
+                .filter_map(|l| {
+                    let (name, rest) = l.split_once('`')?;
+                    let ty = rest.trim_start_matches(" |").split('|').next()?.trim();
+                    Some((name.to_string(), ty.to_string()))
+                })
+                .collect()
+        };
+        assert_eq!(
+            table(include_str!("gsd.rs"), "//! "),
+            want,
+            "src/output/gsd.rs"
+        );
+        let doc = include_str!("../../docs/formats.md");
+        let section = doc
+            .split("\n## ")
+            .find(|s| s.starts_with("`trajectory.gsd`"))
+            .expect("docs/formats.md has a trajectory.gsd section");
+        assert_eq!(table(section, ""), want, "docs/formats.md");
     }
 
     #[test]

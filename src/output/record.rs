@@ -190,23 +190,33 @@ impl FrameRecord {
 
     /// Reads frame `frame` of the GSD file `gsd` (at `path`, for messages).
     pub fn read(gsd: &GsdFile, frame: u64, path: &Path) -> Result<FrameRecord, String> {
+        Self::read_parts(gsd, frame, path, true)
+    }
+
+    /// Reads frame `frame` without its per-bead chunks (the bead arrays are
+    /// left empty): what the cell table needs, without reading the bulk of
+    /// the file.
+    pub fn read_cells(gsd: &GsdFile, frame: u64, path: &Path) -> Result<FrameRecord, String> {
+        Self::read_parts(gsd, frame, path, false)
+    }
+
+    fn read_parts(
+        gsd: &GsdFile,
+        frame: u64,
+        path: &Path,
+        beads: bool,
+    ) -> Result<FrameRecord, String> {
         let r = Reader { gsd, frame, path };
         let bx: Vec<f32> = r.scalars("configuration/box")?;
         if bx.len() < 2 {
             return Err(r.bad("configuration/box", "fewer than 2 values"));
         }
-        let rec = FrameRecord {
+        let mut rec = FrameRecord {
             step: r.scalar("configuration/step")?,
             time: r.scalar("log/time")?,
             coverage: r.scalar("log/coverage")?,
             box_size: [bx[0], bx[1]],
             type_names: r.names("particles/types")?,
-            position: r.arrays("particles/position")?,
-            bead_type: r.scalars("particles/typeid")?,
-            bonds: r.arrays("bonds/group")?,
-            bead_cell_id: r.scalars("log/particles/cell_id")?,
-            velocity: r.arrays("log/particles/velocity")?,
-            contact_force: r.arrays("log/particles/contact_force")?,
             cells: CellColumns {
                 id: r.scalars("log/cells/id")?,
                 type_id: r.scalars("log/cells/type_id")?,
@@ -220,7 +230,16 @@ impl FrameRecord {
                 neighbours: r.scalars("log/cells/neighbours")?,
                 contact_force: r.scalars("log/cells/contact_force")?,
             },
+            ..FrameRecord::default()
         };
+        if beads {
+            rec.position = r.arrays("particles/position")?;
+            rec.bead_type = r.scalars("particles/typeid")?;
+            rec.bonds = r.arrays("bonds/group")?;
+            rec.bead_cell_id = r.scalars("log/particles/cell_id")?;
+            rec.velocity = r.arrays("log/particles/velocity")?;
+            rec.contact_force = r.arrays("log/particles/contact_force")?;
+        }
         rec.check()
             .map_err(|e| format!("frame {frame} of {}: {e}", path.display()))?;
         Ok(rec)
@@ -441,6 +460,12 @@ mod tests {
         let back = FrameRecord::read(&gsd, 0, &path).unwrap();
         assert_eq!(back, rec);
         assert_eq!(FrameRecord::read_time(&gsd, 0, &path).unwrap(), 0.75);
+        let cells = FrameRecord::read_cells(&gsd, 0, &path).unwrap();
+        assert_eq!(
+            (cells.cells, cells.time, cells.step),
+            (rec.cells.clone(), 0.75, 150)
+        );
+        assert!(cells.position.is_empty() && cells.velocity.is_empty());
         let e = FrameRecord::read(&gsd, 1, &path).unwrap_err();
         assert!(
             e.contains("frame 1") && e.contains("configuration/box"),

@@ -172,7 +172,8 @@ impl CellFrames {
         write_atomic_with(path, |w| {
             w.write_all(CELL_FRAMES_HEADER.as_bytes())?;
             for k in 0..keep {
-                let rec = FrameRecord::read(gsd, k, gsd_path).map_err(std::io::Error::other)?;
+                let rec =
+                    FrameRecord::read_cells(gsd, k, gsd_path).map_err(std::io::Error::other)?;
                 w.write_all(cell_frames_rows(k, &rec).as_bytes())?;
             }
             Ok(())

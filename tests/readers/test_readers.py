@@ -283,3 +283,11 @@ def test_ovito_opens_the_trajectory(run, frames):
         assert data.particles.bonds.count == f.bonds.N
         pos = np.asarray(data.particles.positions)
         assert np.allclose(pos[:, :2], f.particles.position[:, :2], atol=1e-6)
+        assert [t.name for t in data.particles.particle_types.types] == f.particles.types
+        # log/particles/* become particle properties, log/cells/* and the
+        # scalars global attributes.
+        assert np.array_equal(np.asarray(data.particles["cell_id"]), f.log["particles/cell_id"])
+        assert np.array_equal(np.asarray(data.particles["velocity"]), f.log["particles/velocity"])
+        assert np.array_equal(np.asarray(data.attributes["cells/area"]), f.log["cells/area"])
+        assert data.attributes["time"] == f.log["time"][0]
+        assert data.attributes["Timestep"] == f.configuration.step
