@@ -46,6 +46,23 @@ enum Command {
         /// Overwrite an existing run in the output directory.
         #[arg(long)]
         force: bool,
+        /// Also write every frame as VTK for ParaView: OUT/vtk/frame_*.vtp and OUT/vtk/trajectory.pvd.
+        #[arg(long)]
+        vtk: bool,
+    },
+    /// Convert a run's trajectory.gsd into VTK (ParaView) and/or the per-frame cell table.
+    Convert {
+        /// The run's output directory.
+        dir: PathBuf,
+        /// Write OUT/vtk/frame_*.vtp and OUT/vtk/trajectory.pvd.
+        #[arg(long)]
+        vtk: bool,
+        /// Write OUT/cell_frames.csv.
+        #[arg(long)]
+        csv: bool,
+        /// Where to write (default: DIR).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Time the step on a confluent tissue of about N beads (no division);
     /// prints one JSON line.
@@ -269,6 +286,7 @@ fn main() -> ExitCode {
             seed,
             threads,
             force,
+            vtk,
         } => {
             if let Some(seed) = seed {
                 set.push(format!("run.seed={seed}"));
@@ -291,6 +309,7 @@ fn main() -> ExitCode {
                 threads,
                 progress: !quiet,
                 stop,
+                vtk,
             };
             match runner::run(s, &opts) {
                 Ok(report) => {
@@ -339,6 +358,7 @@ fn main() -> ExitCode {
                 threads,
                 progress: !quiet,
                 stop,
+                vtk: false,
             };
             match runner::resume(&opts) {
                 Ok(report) => {
@@ -375,6 +395,27 @@ fn main() -> ExitCode {
                         runner::ResumeError::Refused(_) => 2,
                         runner::ResumeError::Failed(_) => 1,
                     })
+                }
+            }
+        }
+        Command::Convert { dir, vtk, csv, out } => {
+            let out = out.unwrap_or_else(|| dir.clone());
+            let opts = cedem::convert::ConvertOptions { vtk, csv };
+            match cedem::convert::convert(&dir, &out, opts) {
+                Ok(c) => {
+                    let files: Vec<String> =
+                        c.files.iter().map(|f| f.display().to_string()).collect();
+                    tracing::info!(
+                        "{}: {} frames converted into {}",
+                        dir.display(),
+                        c.frames,
+                        files.join(", ")
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(1)
                 }
             }
         }

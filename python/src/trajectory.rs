@@ -60,6 +60,7 @@ pub fn run<'py>(
         threads,
         progress: false,
         stop: stop.clone(),
+        vtk: false,
     };
     // The run goes on in its own thread; this one waits without the
     // interpreter and looks for Ctrl-C, which stops the run as the CLI's
