@@ -318,30 +318,8 @@ impl RawFrame {
         }
         let dom = &model.domain;
         let half = 0.5 * dom.size;
-        let index: HashMap<u64, usize> = self
-            .cells
-            .iter()
-            .enumerate()
-            .map(|(k, c)| (c.id, k))
-            .collect();
-        let mut next = vec![u32::MAX; n];
-        for &[i, j] in &self.bonds {
-            if (i as usize) < n && (j as usize) < n {
-                next[i as usize] = j;
-            }
-        }
-        // First bead and bead count of each cell.
-        let mut first = vec![usize::MAX; self.cells.len()];
-        let mut count = vec![0usize; self.cells.len()];
-        for (b, id) in self.bead_cell_id.iter().enumerate() {
-            let c = *index
-                .get(id)
-                .ok_or_else(|| format!("bead {b} belongs to cell {id}, which is not listed"))?;
-            if first[c] == usize::MAX {
-                first[c] = b;
-            }
-            count[c] += 1;
-        }
+        let ids: Vec<u64> = self.cells.iter().map(|c| c.id).collect();
+        let rings = crate::output::record::ring_order(n, &self.bonds, &self.bead_cell_id, &ids)?;
         let mut t = Tissue {
             time: self.time,
             step: self.step,
@@ -349,32 +327,18 @@ impl RawFrame {
         };
         let vel = |b: usize| self.velocity.get(b).copied().unwrap_or(DVec2::ZERO);
         let con = |b: usize| self.contact.get(b).copied().unwrap_or(DVec2::ZERO);
-        for (c, cell) in self.cells.into_iter().enumerate() {
-            if count[c] == 0 {
-                return Err(format!("cell {} has no bead", cell.id));
-            }
+        for (cell, ring) in self.cells.into_iter().zip(&rings) {
             let start = t.pos.len();
-            let mut b = first[c];
-            let mut p = self.position[b] + half;
-            for _ in 0..count[c] {
-                if self.bead_cell_id[b] != cell.id {
-                    return Err(format!(
-                        "the ring of cell {} runs into bead {b} of cell {}",
-                        cell.id, self.bead_cell_id[b]
-                    ));
-                }
+            // Unwrapped along the ring by minimum image from its first bead.
+            let mut p = self.position[ring[0] as usize] + half;
+            for (k, &b) in ring.iter().enumerate() {
+                let b = b as usize;
                 t.pos.push(p);
                 t.vel.push(vel(b));
                 t.contact.push(con(b));
-                let nb = next[b] as usize;
-                if nb >= n {
-                    return Err(format!("bead {b} of cell {} has no bond", cell.id));
+                if let Some(&nb) = ring.get(k + 1) {
+                    p += dom.delta(self.position[nb as usize], self.position[b]);
                 }
-                p += dom.delta(self.position[nb], self.position[b]);
-                b = nb;
-            }
-            if b != first[c] {
-                return Err(format!("the ring of cell {} is not closed", cell.id));
             }
             if dom.periodic() {
                 let cen = crate::geometry::centroid(&t.pos[start..]);

@@ -302,58 +302,72 @@ impl FrameRecord {
     /// `log/cells/id`: from the cell's first bead (lowest index), following
     /// `bonds/group` until the ring closes.
     pub fn rings(&self) -> Result<Vec<Vec<u32>>, String> {
-        let n = self.position.len();
-        let mut next = vec![u32::MAX; n];
-        for &[i, j] in &self.bonds {
-            if (i as usize) < n && (j as usize) < n {
-                next[i as usize] = j;
-            }
-        }
-        let index: std::collections::HashMap<u64, usize> = self
-            .cells
-            .id
-            .iter()
-            .enumerate()
-            .map(|(k, &id)| (id, k))
-            .collect();
-        let mut first = vec![usize::MAX; self.cells.len()];
-        let mut count = vec![0usize; self.cells.len()];
-        for (b, id) in self.bead_cell_id.iter().enumerate() {
-            let c = *index
-                .get(id)
-                .ok_or_else(|| format!("bead {b} belongs to cell {id}, which is not listed"))?;
-            if first[c] == usize::MAX {
-                first[c] = b;
-            }
-            count[c] += 1;
-        }
-        let mut rings = Vec::with_capacity(self.cells.len());
-        for (c, &id) in self.cells.id.iter().enumerate() {
-            if count[c] == 0 {
-                return Err(format!("cell {id} has no bead"));
-            }
-            let mut ring = Vec::with_capacity(count[c]);
-            let mut b = first[c];
-            for _ in 0..count[c] {
-                if self.bead_cell_id[b] != id {
-                    return Err(format!(
-                        "the ring of cell {id} runs into bead {b} of cell {}",
-                        self.bead_cell_id[b]
-                    ));
-                }
-                ring.push(b as u32);
-                b = next[b] as usize;
-                if b >= n {
-                    return Err(format!("a bead of cell {id} has no bond"));
-                }
-            }
-            if b != first[c] {
-                return Err(format!("the ring of cell {id} is not closed"));
-            }
-            rings.push(ring);
-        }
-        Ok(rings)
+        ring_order(
+            self.position.len(),
+            &self.bonds,
+            &self.bead_cell_id,
+            &self.cells.id,
+        )
     }
+}
+
+/// The beads of each cell in ring order, cells in the order of `cell_ids`:
+/// from the cell's first bead (lowest index), following the bonds `(i, next)`
+/// until the ring closes. Errors name the cell whose ring is broken.
+pub fn ring_order(
+    n: usize,
+    bonds: &[[u32; 2]],
+    bead_cell_id: &[u64],
+    cell_ids: &[u64],
+) -> Result<Vec<Vec<u32>>, String> {
+    let mut next = vec![u32::MAX; n];
+    for &[i, j] in bonds {
+        if (i as usize) < n && (j as usize) < n {
+            next[i as usize] = j;
+        }
+    }
+    let index: std::collections::HashMap<u64, usize> = cell_ids
+        .iter()
+        .enumerate()
+        .map(|(k, &id)| (id, k))
+        .collect();
+    let mut first = vec![usize::MAX; cell_ids.len()];
+    let mut count = vec![0usize; cell_ids.len()];
+    for (b, id) in bead_cell_id.iter().enumerate() {
+        let c = *index
+            .get(id)
+            .ok_or_else(|| format!("bead {b} belongs to cell {id}, which is not listed"))?;
+        if first[c] == usize::MAX {
+            first[c] = b;
+        }
+        count[c] += 1;
+    }
+    let mut rings = Vec::with_capacity(cell_ids.len());
+    for (c, &id) in cell_ids.iter().enumerate() {
+        if count[c] == 0 {
+            return Err(format!("cell {id} has no bead"));
+        }
+        let mut ring = Vec::with_capacity(count[c]);
+        let mut b = first[c];
+        for _ in 0..count[c] {
+            if bead_cell_id[b] != id {
+                return Err(format!(
+                    "the ring of cell {id} runs into bead {b} of cell {}",
+                    bead_cell_id[b]
+                ));
+            }
+            ring.push(b as u32);
+            b = next[b] as usize;
+            if b >= n {
+                return Err(format!("a bead of cell {id} has no bond"));
+            }
+        }
+        if b != first[c] {
+            return Err(format!("the ring of cell {id} is not closed"));
+        }
+        rings.push(ring);
+    }
+    Ok(rings)
 }
 
 /// Reads the chunks of one frame, with messages naming file, frame and chunk.
