@@ -138,6 +138,30 @@ pub fn time_steps(sim: &mut Simulation, steps: u64, warmup: u64) -> Result<Timin
     })
 }
 
+/// How full the neighbour list is: entries per bead, and the pairs among
+/// them within the contact range (the rest are in the skin).
+pub fn list_occupancy(sim: &Simulation) -> (f64, f64) {
+    let n = sim.tissue.n_beads();
+    let rc2 = sim.model.contact_range().powi(2);
+    let (mut entries, mut in_range) = (0usize, 0usize);
+    for i in 0..n {
+        let row = sim.neighbours.of(i);
+        entries += row.len();
+        in_range += row
+            .iter()
+            .filter(|&&j| {
+                let d = sim
+                    .model
+                    .domain
+                    .delta(sim.tissue.pos[i], sim.tissue.pos[j as usize]);
+                d.length_squared() < rc2
+            })
+            .count();
+    }
+    let per = |k: usize| k as f64 / n.max(1) as f64;
+    (per(entries), per(in_range))
+}
+
 /// Peak resident memory of this process in bytes (Linux `VmHWM`), if known.
 pub fn peak_rss_bytes() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -173,5 +197,9 @@ mod tests {
             "every cell touches six"
         );
         assert_eq!(sim.stats.divisions, 0);
+        // Every bead's membrane touches a neighbour's: pairs in range, and
+        // the skin holds more.
+        let (entries, in_range) = list_occupancy(&sim);
+        assert!(in_range > 0.5 && entries > in_range, "{entries} {in_range}");
     }
 }

@@ -298,11 +298,7 @@ fn main() -> ExitCode {
             let out = out.unwrap_or_else(|| {
                 PathBuf::from("out").join(scenario.file_stem().unwrap_or_default())
             });
-            let stop = Arc::new(AtomicBool::new(false));
-            {
-                let stop = stop.clone();
-                let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
-            }
+            let stop = stop_on_signal();
             let opts = RunOptions {
                 out: out.clone(),
                 force,
@@ -324,21 +320,7 @@ fn main() -> ExitCode {
                         sum["bead_steps_per_second"].as_f64().unwrap_or(0.0),
                         out.display()
                     );
-                    match report.outcome {
-                        Outcome::Completed | Outcome::Confluent => ExitCode::SUCCESS,
-                        Outcome::Interrupted => {
-                            eprintln!(
-                                "interrupted: the outputs in {} hold the state at the stop; continue with `cedem resume {}`",
-                                out.display(),
-                                out.display()
-                            );
-                            ExitCode::from(130)
-                        }
-                        Outcome::BlewUp(b) => {
-                            eprintln!("error: {b}");
-                            ExitCode::from(3)
-                        }
-                    }
+                    exit_status(&report.outcome, &out)
                 }
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -347,11 +329,7 @@ fn main() -> ExitCode {
             }
         }
         Command::Resume { dir, threads } => {
-            let stop = Arc::new(AtomicBool::new(false));
-            {
-                let stop = stop.clone();
-                let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
-            }
+            let stop = stop_on_signal();
             let opts = RunOptions {
                 out: dir.clone(),
                 force: false,
@@ -373,21 +351,7 @@ fn main() -> ExitCode {
                         sum["coverage"].as_f64().unwrap_or(0.0),
                         sum["bead_steps_per_second"].as_f64().unwrap_or(0.0),
                     );
-                    match report.outcome {
-                        Outcome::Completed | Outcome::Confluent => ExitCode::SUCCESS,
-                        Outcome::Interrupted => {
-                            eprintln!(
-                                "interrupted: the outputs in {} hold the state at the stop; continue with `cedem resume {}`",
-                                dir.display(),
-                                dir.display()
-                            );
-                            ExitCode::from(130)
-                        }
-                        Outcome::BlewUp(b) => {
-                            eprintln!("error: {b}");
-                            ExitCode::from(3)
-                        }
-                    }
+                    exit_status(&report.outcome, &dir)
                 }
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -491,11 +455,7 @@ fn main() -> ExitCode {
             scenarios,
             threads,
         } => {
-            let stop = Arc::new(AtomicBool::new(false));
-            {
-                let stop = stop.clone();
-                let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
-            }
+            let stop = stop_on_signal();
             let opts = cedem::figures::FigureOptions {
                 out,
                 scale: if quick {
@@ -518,6 +478,35 @@ fn main() -> ExitCode {
                     ExitCode::from(1)
                 }
             }
+        }
+    }
+}
+
+/// A flag that Ctrl-C and SIGTERM set: the runner stops cleanly at the next
+/// step and writes its outputs.
+fn stop_on_signal() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+    stop
+}
+
+/// The exit status of a finished `run` or `resume` in `dir`, telling the
+/// user how to go on after an interruption and what to change after a blow-up.
+fn exit_status(outcome: &Outcome, dir: &Path) -> ExitCode {
+    match outcome {
+        Outcome::Completed | Outcome::Confluent => ExitCode::SUCCESS,
+        Outcome::Interrupted => {
+            eprintln!(
+                "interrupted: the outputs in {} hold the state at the stop; continue with `cedem resume {}`",
+                dir.display(),
+                dir.display()
+            );
+            ExitCode::from(130)
+        }
+        Outcome::BlewUp(b) => {
+            eprintln!("error: {b}");
+            ExitCode::from(3)
         }
     }
 }
@@ -597,10 +586,7 @@ fn bench_growing(
     threads: usize,
 ) -> Result<String, String> {
     use cedem::bench::{confluent_tissue, growing_tissue, time_growth, time_steps};
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| e.to_string())?;
+    let pool = runner::pool(threads)?;
     pool.install(|| {
         let mut sim = growing_tissue(base, beads, 1)?;
         let growth = time_growth(&mut sim, steps)?;
@@ -621,11 +607,8 @@ fn bench_growing(
 
 /// Runs `cedem bench`: all terms, then friction and pressure off.
 fn bench(base: &Scenario, beads: usize, steps: u64, threads: usize) -> Result<String, String> {
-    use cedem::bench::{confluent_tissue, peak_rss_bytes, time_steps};
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| e.to_string())?;
+    use cedem::bench::{confluent_tissue, list_occupancy, peak_rss_bytes, time_steps};
+    let pool = runner::pool(threads)?;
     pool.install(|| {
         let mut sim = confluent_tissue(base, beads, 1);
         let warm = (steps / 10).max(5);
@@ -635,24 +618,7 @@ fn bench(base: &Scenario, beads: usize, steps: u64, threads: usize) -> Result<St
             friction: false,
         });
         let bare = time_steps(&mut sim, steps, warm)?;
-        let n = sim.tissue.n_beads();
-        let entries: usize = (0..n).map(|i| sim.neighbours.of(i).len()).sum();
-        let rc2 = sim.model.contact_range().powi(2);
-        let in_range: usize = (0..n)
-            .map(|i| {
-                sim.neighbours
-                    .of(i)
-                    .iter()
-                    .filter(|&&j| {
-                        let d = sim
-                            .model
-                            .domain
-                            .delta(sim.tissue.pos[i], sim.tissue.pos[j as usize]);
-                        d.length_squared() < rc2
-                    })
-                    .count()
-            })
-            .sum();
+        let (entries, in_range) = list_occupancy(&sim);
         let line = serde_json::json!({
             "beads": sim.tissue.n_beads(),
             "cells": sim.n_cells(),
@@ -663,8 +629,8 @@ fn bench(base: &Scenario, beads: usize, steps: u64, threads: usize) -> Result<St
             "without_friction_pressure": bare,
             "peak_rss_bytes": peak_rss_bytes(),
             "neighbour_rebuilds": sim.neighbours.rebuilds,
-            "list_entries_per_bead": entries as f64 / n as f64,
-            "pairs_in_range_per_bead": in_range as f64 / n as f64,
+            "list_entries_per_bead": entries,
+            "pairs_in_range_per_bead": in_range,
             "version": cedem::VERSION,
         });
         Ok(line.to_string())

@@ -109,7 +109,8 @@ pub fn resume(opts: &RunOptions) -> Result<Report, ResumeError> {
     pool.install(|| resume_in_pool(opts, threads))
 }
 
-fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
+/// A pool of `threads` workers (0 = one per core), with an error for people.
+pub fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

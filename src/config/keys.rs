@@ -8,6 +8,7 @@
 //! the table [`markdown`] makes, so the guide cannot drift from the code.
 
 use super::scenario::{CellType, Scenario};
+use std::sync::LazyLock;
 
 /// What values a key accepts. Each variant is checked against validation by
 /// a test that feeds it values from outside the range.
@@ -123,18 +124,15 @@ const fn key(
 }
 
 const fn key_absent(
-    key: &'static str,
+    key_name: &'static str,
     unit: &'static str,
     allowed: Allowed,
     absent: &'static str,
     meaning: &'static str,
 ) -> Key {
     Key {
-        key,
-        meaning,
-        unit,
-        allowed,
         absent: Some(absent),
+        ..key(key_name, unit, allowed, meaning)
     }
 }
 
@@ -531,9 +529,14 @@ pub fn default_text(k: &Key) -> String {
     if let Some(a) = k.absent {
         return format!("absent: {a}");
     }
-    let scenario =
-        toml::Value::try_from(Scenario::default()).expect("the default scenario serialises");
-    let cell_type = toml::Value::try_from(CellType::default()).expect("a cell type serialises");
+    // The defaults as TOML, serialised once for all keys.
+    static SCENARIO: LazyLock<toml::Value> = LazyLock::new(|| {
+        toml::Value::try_from(Scenario::default()).expect("the default scenario serialises")
+    });
+    static CELL_TYPE: LazyLock<toml::Value> = LazyLock::new(|| {
+        toml::Value::try_from(CellType::default()).expect("a cell type serialises")
+    });
+    let (scenario, cell_type) = (&*SCENARIO, &*CELL_TYPE);
     let value = if let Some(field) = k.key.strip_prefix("cell_type[].") {
         cell_type.get(field).cloned()
     } else if k.key == "contact.pair[].types" {
@@ -543,7 +546,7 @@ pub fn default_text(k: &Key) -> String {
     } else {
         k.key
             .split('.')
-            .try_fold(&scenario, |v, seg| v.get(seg))
+            .try_fold(scenario, |v, seg| v.get(seg))
             .cloned()
     };
     match value {

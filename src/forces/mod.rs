@@ -74,7 +74,12 @@ pub fn compute_and_kick(
 
 /// Whether some bead's force depends on another bead's velocity.
 fn velocity_coupled(model: &Model, terms: Terms) -> bool {
-    model.bond_damping != 0.0 || (terms.friction && model.friction.iter().any(|&mu| mu != 0.0))
+    model.bond_damping != 0.0 || friction_active(model, terms)
+}
+
+/// Whether friction acts between some pair of types.
+fn friction_active(model: &Model, terms: Terms) -> bool {
+    terms.friction && model.friction.iter().any(|&mu| mu != 0.0)
 }
 
 /// The gather loop. With `kick = Some(h)` (only when not
@@ -116,7 +121,7 @@ fn kernel(
     };
     let noise_amp = noise::amplitude(model.drag, model.noise_temperature, model.dt);
     let walls = domain.kind == DomainKind::Walls;
-    let friction_on = terms.friction && model.friction.iter().any(|&mu| mu != 0.0);
+    let friction_on = friction_active(model, terms);
 
     // The force on bead i, given its velocity and (when velocity coupled)
     // every bead's velocity.
