@@ -263,7 +263,10 @@ fn pull_back(
 }
 
 /// Resamples a closed polygon to `n` beads evenly spaced along its
-/// perimeter, interpolating velocities.
+/// perimeter, interpolating velocities. Division never creates area: where
+/// the new chords cut across concave corners and so enclose more than the
+/// polygon did, the ring is shrunk about its centroid back to the polygon's
+/// area (a uniform scaling, so it stays simple and counter-clockwise).
 fn resample(d: &Daughter, n: usize) -> Daughter {
     let r = geometry::resample_closed(&d.ring, n);
     let m = d.ring.len();
@@ -271,10 +274,16 @@ fn resample(d: &Daughter, n: usize) -> Daughter {
         .iter()
         .map(|&(_, e, f)| d.vel[e] + (d.vel[(e + 1) % m] - d.vel[e]) * f)
         .collect();
-    Daughter {
-        ring: r.into_iter().map(|(p, _, _)| p).collect(),
-        vel,
+    let mut ring: Vec<DVec2> = r.into_iter().map(|(p, _, _)| p).collect();
+    let (before, after) = (geometry::signed_area(&d.ring), geometry::signed_area(&ring));
+    if before > 0.0 && after > before {
+        let c = geometry::centroid(&ring);
+        let s = (before / after).sqrt();
+        for p in &mut ring {
+            *p = c + (*p - c) * s;
+        }
     }
+    Daughter { ring, vel }
 }
 
 /// Cuts without resampling (for tests of the exact area bookkeeping).
