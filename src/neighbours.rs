@@ -188,6 +188,14 @@ impl NeighbourList {
         &self.list[i * self.stride..i * self.stride + self.count[i] as usize]
     }
 
+    /// The raw rows: every row's storage (`stride` entries per bead), the
+    /// number of entries in use per bead, and the stride; row `i` is
+    /// `list[i·stride .. i·stride + count[i]]`, as [`NeighbourList::of`].
+    #[inline]
+    pub fn rows(&self) -> (&[u32], &[u32], usize) {
+        (&self.list, &self.count, self.stride)
+    }
+
     /// The cell grid of the last build.
     pub fn grid(&self) -> &CellGrid {
         &self.grid

@@ -44,8 +44,9 @@ pub struct Tissue {
     pub contact: Vec<DVec2>,
     /// Index of the cell each bead belongs to.
     pub bead_cell: Vec<u32>,
-    /// Type index of each bead's cell.
-    pub bead_type: Vec<u16>,
+    /// Type index of each bead's cell (32 bits, so that the force loop can
+    /// gather it with the other per-bead indices).
+    pub bead_type: Vec<u32>,
     /// Previous bead along the ring.
     pub prev: Vec<u32>,
     /// Next bead along the ring.
@@ -113,7 +114,7 @@ impl Tissue {
         let (s, e) = (start, start + n as u32);
         for b in s..e {
             self.bead_cell.push(c as u32);
-            self.bead_type.push(self.cells[c].type_id);
+            self.bead_type.push(u32::from(self.cells[c].type_id));
             self.prev.push(if b == s { e - 1 } else { b - 1 });
             self.next.push(if b + 1 == e { s } else { b + 1 });
         }
@@ -202,7 +203,7 @@ impl Tissue {
             let (s, e) = (r.start, r.end);
             for b in s..e {
                 self.bead_cell[b as usize] = c as u32;
-                self.bead_type[b as usize] = self.cells[c].type_id;
+                self.bead_type[b as usize] = u32::from(self.cells[c].type_id);
                 self.prev[b as usize] = if b == s { e - 1 } else { b - 1 };
                 self.next[b as usize] = if b + 1 == e { s } else { b + 1 };
             }

@@ -14,6 +14,8 @@ pub mod lanes;
 pub mod noise;
 pub mod pressure;
 pub mod walls;
+#[cfg(target_arch = "x86_64")]
+mod wide;
 
 use crate::config::DomainKind;
 use crate::model::Model;
@@ -47,7 +49,7 @@ impl Default for Terms {
 /// terms use `tissue.vel` as it stands (the half-step velocity in the
 /// integrator).
 pub fn compute(tissue: &mut Tissue, model: &Model, nl: &NeighbourList, seed: u64, terms: Terms) {
-    kernel(tissue, model, nl, seed, terms, None);
+    kernel(tissue, model, nl, seed, terms, None, true);
 }
 
 /// [`compute`], then the closing half kick of velocity Verlet,
@@ -65,10 +67,10 @@ pub fn compute_and_kick(
     h: f64,
 ) {
     if velocity_coupled(model, terms) {
-        kernel(tissue, model, nl, seed, terms, None);
+        kernel(tissue, model, nl, seed, terms, None, true);
         crate::integrator::kick(&mut tissue.vel, &tissue.force, h);
     } else {
-        kernel(tissue, model, nl, seed, terms, Some(h));
+        kernel(tissue, model, nl, seed, terms, Some(h), true);
     }
 }
 
@@ -84,7 +86,7 @@ fn friction_active(model: &Model, terms: Terms) -> bool {
 
 /// The gather loop. With `kick = Some(h)` (only when not
 /// [`velocity_coupled`]) each bead also gets `v += h F` once its force is
-/// known.
+/// known. `vector: false` keeps to the bead-by-bead loop (for tests).
 fn kernel(
     tissue: &mut Tissue,
     model: &Model,
@@ -92,6 +94,7 @@ fn kernel(
     seed: u64,
     terms: Terms,
     kick: Option<f64>,
+    vector: bool,
 ) {
     let Tissue {
         pos,
@@ -195,34 +198,129 @@ fn kernel(
         (f, fc)
     };
 
+    // Eight beads at a time where the CPU and the model allow
+    // (`wide::eight`); the closure above for the others, bead by bead.
+    #[cfg(target_arch = "x86_64")]
+    let (list, count, stride) = nl.rows();
+    #[cfg(target_arch = "x86_64")]
+    let wide_ok = vector && wide::supported(model, pos.len(), stride);
+    #[cfg(target_arch = "x86_64")]
+    let eight = wide::Eight {
+        pos: flat(pos),
+        vel: &[],
+        bead_cell,
+        bead_type,
+        prev,
+        next,
+        rings,
+        list,
+        count,
+        stride,
+        types: &model.types,
+        adhesion: &model.adhesion,
+        friction: &model.friction,
+        nt,
+        repulsion_stiffness: model.repulsion_stiffness,
+        repulsion_range: model.repulsion_range,
+        adhesion_range: model.adhesion_range,
+        drag: model.drag,
+        rr2,
+        rc2,
+        periodic: domain.periodic(),
+        size: domain.size.to_array(),
+        pressure_on: terms.pressure,
+        friction_on,
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let wide_ok = false;
+    let _ = vector;
+
     match kick {
         None => {
             let vel = &*vel;
+            #[cfg(target_arch = "x86_64")]
+            let e = wide::Eight {
+                vel: flat(vel),
+                ..eight
+            };
             force
-                .par_iter_mut()
-                .zip(contact.par_iter_mut())
+                .par_chunks_mut(CHUNK)
+                .zip(contact.par_chunks_mut(CHUNK))
                 .enumerate()
-                .for_each(|(i, (f_out, c_out))| {
-                    let (f, fc) = bead(i, vel[i], Some(vel));
-                    *f_out = f;
-                    *c_out = fc;
+                .for_each(|(c, (f_out, c_out))| {
+                    let i0 = c * CHUNK;
+                    let mut k = 0;
+                    #[cfg(target_arch = "x86_64")]
+                    while wide_ok && k + 8 <= f_out.len() {
+                        let (f8, c8) = (&mut f_out[k..k + 8], &mut c_out[k..k + 8]);
+                        // SAFETY: `wide::supported` checked the CPU; the
+                        // tissue's topology and the list are consistent.
+                        unsafe { wide::eight(&e, i0 + k, flat_mut(f8), flat_mut(c8), None) };
+                        k += 8;
+                    }
+                    for k in k..f_out.len() {
+                        let i = i0 + k;
+                        (f_out[k], c_out[k]) = bead(i, vel[i], Some(vel));
+                    }
                 });
         }
         Some(h) => {
             debug_assert!(!velocity_coupled(model, terms));
+            #[cfg(target_arch = "x86_64")]
+            let e = eight;
             force
-                .par_iter_mut()
-                .zip(contact.par_iter_mut())
-                .zip(vel.par_iter_mut())
+                .par_chunks_mut(CHUNK)
+                .zip(contact.par_chunks_mut(CHUNK))
+                .zip(vel.par_chunks_mut(CHUNK))
                 .enumerate()
-                .for_each(|(i, ((f_out, c_out), v))| {
-                    let (f, fc) = bead(i, *v, None);
-                    *f_out = f;
-                    *c_out = fc;
-                    *v += f * h;
+                .for_each(|(c, ((f_out, c_out), v_out))| {
+                    let i0 = c * CHUNK;
+                    let mut k = 0;
+                    #[cfg(target_arch = "x86_64")]
+                    while wide_ok && k + 8 <= f_out.len() {
+                        let (f8, c8, v8) = (
+                            &mut f_out[k..k + 8],
+                            &mut c_out[k..k + 8],
+                            &mut v_out[k..k + 8],
+                        );
+                        // SAFETY: as above.
+                        unsafe {
+                            wide::eight(
+                                &e,
+                                i0 + k,
+                                flat_mut(f8),
+                                flat_mut(c8),
+                                Some((flat_mut(v8), h)),
+                            )
+                        };
+                        k += 8;
+                    }
+                    for k in k..f_out.len() {
+                        let (f, fc) = bead(i0 + k, v_out[k], None);
+                        (f_out[k], c_out[k]) = (f, fc);
+                        v_out[k] += f * h;
+                    }
                 });
         }
     }
+}
+
+/// Beads per parallel work item.
+const CHUNK: usize = 64;
+
+/// A slice of `DVec2` as its `f64` components `[x0, y0, x1, y1, …]`.
+#[cfg(target_arch = "x86_64")]
+fn flat(v: &[DVec2]) -> &[f64] {
+    // SAFETY: `DVec2` is `repr(C)` of two `f64`, so n of them are 2n `f64`
+    // with the same alignment.
+    unsafe { std::slice::from_raw_parts(v.as_ptr() as *const f64, 2 * v.len()) }
+}
+
+/// [`flat`], mutable.
+#[cfg(target_arch = "x86_64")]
+fn flat_mut(v: &mut [DVec2]) -> &mut [f64] {
+    // SAFETY: as in `flat`; the borrow is carried over.
+    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr() as *mut f64, 2 * v.len()) }
 }
 
 /// Total potential energy of the conservative terms (bonds, pressure,
@@ -308,6 +406,79 @@ pub(crate) mod test_support {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Scenario;
+    use crate::simulation::Simulation;
+
+    /// Evaluates the kernel with and without the eight-lane loop on `sim`'s
+    /// state for every combination of terms and kick; asserts the same bits.
+    fn assert_lanes_agree(sim: &Simulation) {
+        let seed = sim.scenario.run.seed;
+        let h = 0.37 * sim.model.dt;
+        for pressure in [true, false] {
+            for friction in [true, false] {
+                let terms = Terms { pressure, friction };
+                let kicks = if velocity_coupled(&sim.model, terms) {
+                    vec![None]
+                } else {
+                    vec![None, Some(h)]
+                };
+                for kick in kicks {
+                    let mut a = sim.tissue.clone();
+                    kernel(
+                        &mut a,
+                        &sim.model,
+                        &sim.neighbours,
+                        seed,
+                        terms,
+                        kick,
+                        false,
+                    );
+                    let mut b = sim.tissue.clone();
+                    kernel(&mut b, &sim.model, &sim.neighbours, seed, terms, kick, true);
+                    assert!(a.force.iter().any(|f| *f != DVec2::ZERO));
+                    assert!(a.contact.iter().any(|f| *f != DVec2::ZERO));
+                    let bits = |v: &[DVec2]| -> Vec<[u64; 2]> {
+                        v.iter().map(|p| [p.x.to_bits(), p.y.to_bits()]).collect()
+                    };
+                    assert_eq!(bits(&a.force), bits(&b.force), "forces, {terms:?} {kick:?}");
+                    assert_eq!(
+                        bits(&a.contact),
+                        bits(&b.contact),
+                        "contacts, {terms:?} {kick:?}"
+                    );
+                    assert_eq!(bits(&a.vel), bits(&b.vel), "velocities, {terms:?} {kick:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn eight_lanes_give_the_bits_of_the_scalar_loop() {
+        // A confluent tissue at rest (bead count not a multiple of 8: the
+        // last beads take the scalar loop), a random mixture in a periodic
+        // box (pairs across the boundary, compressed contacts, friction
+        // between types), and open-box cells. Where the CPU lacks AVX-512
+        // both runs take the scalar loop and this checks nothing more.
+        let confluent = |n| {
+            let mut s = crate::bench::confluent_tissue(&Scenario::default(), n, 5);
+            for _ in 0..200 {
+                s.step().unwrap();
+            }
+            s
+        };
+        let mut mixture = crate::bench::growing_tissue(&Scenario::default(), 3000, 6).unwrap();
+        let mut open = Scenario::default();
+        open.domain.kind = crate::config::DomainKind::Open;
+        let mut open = Simulation::new(open).unwrap();
+        for sim in [&mut mixture, &mut open] {
+            for _ in 0..300 {
+                sim.step().unwrap();
+            }
+        }
+        for sim in [&confluent(3000), &confluent(1003), &mixture, &open] {
+            assert_lanes_agree(sim);
+        }
+    }
 
     #[test]
     fn the_fused_kick_gives_the_bits_of_compute_then_kick() {
@@ -334,5 +505,69 @@ mod tests {
         assert_eq!(a.force, b.force);
         assert_eq!(a.contact, b.contact);
         assert_eq!(a.vel, b.vel);
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+
+    /// Development aid: alternates the scalar and eight-lane loops on one
+    /// tissue and prints their medians (asserts nothing).
+    #[test]
+    #[ignore]
+    fn kernel_timing() {
+        let beads: usize = std::env::var("BEADS")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(100_000);
+        let mut sim = crate::bench::confluent_tissue(&crate::config::Scenario::default(), beads, 3);
+        for _ in 0..50 {
+            sim.step().unwrap();
+        }
+        let seed = sim.scenario.run.seed;
+        for terms in [
+            Terms::default(),
+            Terms {
+                pressure: false,
+                friction: false,
+            },
+        ] {
+            let kick = (!velocity_coupled(&sim.model, terms)).then_some(1e-12);
+            let (mut ta, mut tb) = (vec![], vec![]);
+            let mut t = sim.tissue.clone();
+            for _ in 0..15 {
+                let s = std::time::Instant::now();
+                for _ in 0..10 {
+                    kernel(
+                        &mut t,
+                        &sim.model,
+                        &sim.neighbours,
+                        seed,
+                        terms,
+                        kick,
+                        false,
+                    );
+                }
+                ta.push(s.elapsed().as_secs_f64());
+                let s = std::time::Instant::now();
+                for _ in 0..10 {
+                    kernel(&mut t, &sim.model, &sim.neighbours, seed, terms, kick, true);
+                }
+                tb.push(s.elapsed().as_secs_f64());
+            }
+            let ratios: Vec<f64> = ta.iter().zip(&tb).map(|(a, b)| a / b).collect();
+            let med = |mut v: Vec<f64>| {
+                v.sort_by(f64::total_cmp);
+                v[v.len() / 2]
+            };
+            let n = (t.n_beads() * 10) as f64;
+            println!(
+                "{terms:?}: scalar {:.3e} bead/s, eight lanes {:.3e} bead/s, ratio median {:.3}",
+                n / med(ta.clone()),
+                n / med(tb.clone()),
+                med(ratios)
+            );
+        }
     }
 }
