@@ -10,9 +10,13 @@ use rayon::prelude::*;
 
 /// Half kick: `v += h F` with `h = dt/2m`.
 pub fn kick(vel: &mut [DVec2], force: &[DVec2], h: f64) {
-    vel.par_iter_mut()
-        .zip(force.par_iter())
-        .for_each(|(v, f)| *v += *f * h);
+    vel.par_chunks_mut(CHUNK)
+        .zip(force.par_chunks(CHUNK))
+        .for_each(|(v, f)| {
+            for (v, f) in v.iter_mut().zip(f) {
+                *v += *f * h;
+            }
+        });
 }
 
 /// Drift: `x += dt v`. Returns the largest squared displacement (NaN if any
@@ -63,18 +67,32 @@ pub fn kick_drift(
     limit2: f64,
 ) -> Drifted {
     let same = reference.len() == pos.len();
+    // In chunks, each a plain loop: a closure call per bead through rayon's
+    // adaptors cost more than the arithmetic.
     let (max_d2, beyond) = pos
-        .par_iter_mut()
-        .zip(vel.par_iter_mut())
-        .zip(force.par_iter())
+        .par_chunks_mut(CHUNK)
+        .zip(vel.par_chunks_mut(CHUNK))
+        .zip(force.par_chunks(CHUNK))
         .enumerate()
-        .map(|(i, ((x, v), f))| {
-            *v += *f * h;
-            let d = *v * dt;
-            *x += d;
-            let d2 = d.length_squared();
-            let moved = same && (*x - reference[i]).length_squared() > limit2;
-            (if d2.is_finite() { d2 } else { f64::NAN }, moved)
+        .map(|(c, ((x, v), f))| {
+            let (mut max_d2, mut finite, mut moved) = (0.0f64, true, false);
+            let reference = if same {
+                &reference[c * CHUNK..c * CHUNK + x.len()]
+            } else {
+                &[]
+            };
+            for k in 0..x.len() {
+                v[k] += f[k] * h;
+                let d = v[k] * dt;
+                x[k] += d;
+                let d2 = d.length_squared();
+                finite &= d2.is_finite();
+                max_d2 = max_d2.max(d2);
+                if same {
+                    moved |= (x[k] - reference[k]).length_squared() > limit2;
+                }
+            }
+            (if finite { max_d2 } else { f64::NAN }, moved)
         })
         .reduce(
             || (0.0, false),
@@ -92,6 +110,9 @@ pub fn kick_drift(
         beyond: beyond || !same,
     }
 }
+
+/// Beads per parallel work item of the passes over all beads.
+const CHUNK: usize = 1024;
 
 /// Undoes a drift, for keeping the last good state after a blow-up.
 pub fn undo_drift(pos: &mut [DVec2], vel: &[DVec2], dt: f64) {
@@ -139,6 +160,27 @@ mod tests {
         let (mut xc, mut vc) = (x0.clone(), v0.clone());
         assert!(!kick_drift(&mut xc, &mut vc, &f, 0.25, 0.1, &x0, 1e9).beyond);
         assert!(kick_drift(&mut xc, &mut vc, &f, 0.25, 0.1, &x0[1..], 1e9).beyond);
+    }
+
+    #[test]
+    fn kick_drift_sees_every_chunk() {
+        // Several chunks, the last one short: the bead that moves too far, or
+        // whose position turns NaN, may be in any of them.
+        let n = 2 * CHUNK + 37;
+        let x0 = vec![DVec2::ZERO; n];
+        let f = vec![DVec2::ZERO; n];
+        for moving in [0, CHUNK - 1, CHUNK, n - 1] {
+            let mut v = vec![DVec2::ZERO; n];
+            v[moving] = DVec2::new(0.0, 3.0);
+            let mut x = x0.clone();
+            let got = kick_drift(&mut x, &mut v, &f, 0.5, 0.1, &x0, 0.01);
+            assert!(got.beyond, "bead {moving}");
+            let d = 3.0f64 * 0.1;
+            assert_eq!(got.max_d2.to_bits(), (d * d).to_bits());
+            let mut x = x0.clone();
+            v[moving].x = f64::NAN;
+            assert!(kick_drift(&mut x, &mut v, &f, 0.5, 0.1, &x0, 1e9).max_d2.is_nan());
+        }
     }
 
     #[test]

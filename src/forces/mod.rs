@@ -205,7 +205,7 @@ fn kernel(
     #[cfg(target_arch = "x86_64")]
     let wide_ok = vector && wide::supported(model, pos.len(), stride);
     #[cfg(target_arch = "x86_64")]
-    let eight = wide::Eight {
+    let base = || wide::Eight {
         pos: flat(pos),
         vel: &[],
         bead_cell,
@@ -230,6 +230,19 @@ fn kernel(
         size: domain.size.to_array(),
         pressure_on: terms.pressure,
         friction_on,
+        bond_damping: model.bond_damping,
+        bending: model.bending,
+        walls: walls.then_some(wide::Walls {
+            size: domain.size,
+            stiffness: domain.wall_stiffness,
+            range: domain.wall_range,
+        }),
+        noise: (noise_amp != 0.0).then_some(wide::Noise {
+            seed,
+            step,
+            amplitude: noise_amp,
+            cells,
+        }),
     };
     #[cfg(not(target_arch = "x86_64"))]
     let wide_ok = false;
@@ -241,7 +254,7 @@ fn kernel(
             #[cfg(target_arch = "x86_64")]
             let e = wide::Eight {
                 vel: flat(vel),
-                ..eight
+                ..base()
             };
             force
                 .par_chunks_mut(CHUNK)
@@ -267,7 +280,7 @@ fn kernel(
         Some(h) => {
             debug_assert!(!velocity_coupled(model, terms));
             #[cfg(target_arch = "x86_64")]
-            let e = eight;
+            let e = base();
             force
                 .par_chunks_mut(CHUNK)
                 .zip(contact.par_chunks_mut(CHUNK))
@@ -457,7 +470,8 @@ mod tests {
         // A confluent tissue at rest (bead count not a multiple of 8: the
         // last beads take the scalar loop), a random mixture in a periodic
         // box (pairs across the boundary, compressed contacts, friction
-        // between types), and open-box cells. Where the CPU lacks AVX-512
+        // between types), open-box cells, and cells between walls with
+        // bending, bond damping and noise on. Where the CPU lacks AVX-512
         // both runs take the scalar loop and this checks nothing more.
         let confluent = |n| {
             let mut s = crate::bench::confluent_tissue(&Scenario::default(), n, 5);
@@ -470,12 +484,18 @@ mod tests {
         let mut open = Scenario::default();
         open.domain.kind = crate::config::DomainKind::Open;
         let mut open = Simulation::new(open).unwrap();
-        for sim in [&mut mixture, &mut open] {
+        let mut walls = Scenario::default();
+        walls.domain.kind = crate::config::DomainKind::Walls;
+        walls.mechanics.bending = 0.01;
+        walls.mechanics.bond_damping = 0.5;
+        walls.mechanics.noise_temperature = 1e-5;
+        let mut walls = Simulation::new(walls).unwrap();
+        for sim in [&mut mixture, &mut open, &mut walls] {
             for _ in 0..300 {
                 sim.step().unwrap();
             }
         }
-        for sim in [&confluent(3000), &confluent(1003), &mixture, &open] {
+        for sim in [&confluent(3000), &confluent(1003), &mixture, &open, &walls] {
             assert_lanes_agree(sim);
         }
     }

@@ -8,11 +8,14 @@
 //! eight_lanes_give_the_bits_of_the_scalar_loop`), while eight beads' square
 //! roots and divisions are in flight together instead of one.
 //!
-//! Covered: bonds, pressure, drag, contacts and self-repulsion in a periodic
-//! or open box, friction. Bending, bond damping, walls and noise take the
-//! scalar loop ([`supported`]).
+//! Bonds, pressure, drag, contacts, self-repulsion and friction are
+//! computed in the lanes; the optional bond damping, bending, walls and
+//! noise are added lane by lane with their scalar formulas, in their place
+//! in the sum.
 
+use super::{bending, bonds, noise, walls};
 use crate::model::Model;
+use glam::DVec2;
 use std::arch::x86_64::*;
 
 /// What the vector loop reads: the model's constants and the raw arrays.
@@ -48,16 +51,32 @@ pub(super) struct Eight<'a> {
     pub size: [f64; 2],
     pub pressure_on: bool,
     pub friction_on: bool,
+    /// Bond damping `c` and bending `κ` (0 = off).
+    pub bond_damping: f64,
+    pub bending: f64,
+    pub walls: Option<Walls>,
+    pub noise: Option<Noise<'a>>,
 }
 
-/// Whether the vector loop covers this model and list (row offsets must fit
-/// 32-bit gather indices) and the CPU has AVX-512.
+/// The walls' parameters.
+pub(super) struct Walls {
+    pub size: DVec2,
+    pub stiffness: f64,
+    pub range: f64,
+}
+
+/// The noise's key and amplitude.
+pub(super) struct Noise<'a> {
+    pub seed: u64,
+    pub step: u64,
+    pub amplitude: f64,
+    pub cells: &'a [crate::tissue::Cell],
+}
+
+/// Whether the vector loop can take this model and list (row offsets must
+/// fit 32-bit gather indices) and the CPU has AVX-512.
 pub(super) fn supported(model: &Model, beads: usize, stride: usize) -> bool {
     (beads + 8).saturating_mul(stride.max(2)) < i32::MAX as usize
-        && model.bending == 0.0
-        && model.bond_damping == 0.0
-        && model.noise_temperature == 0.0
-        && model.domain.kind != crate::config::DomainKind::Walls
         && model.types.len() <= u16::MAX as usize
         && model.adhesion.len() == model.types.len().pow(2)
         && model.friction.len() == model.types.len().pow(2)
@@ -110,6 +129,31 @@ unsafe fn gather_xy(v: &[f64], mask: __mmask8, idx: __m256i) -> (__m512d, __m512
 #[target_feature(enable = "avx512f")]
 fn keep(m: __mmask8, a: __m512d) -> __m512d {
     _mm512_maskz_mov_pd(m, a)
+}
+
+/// `f(lane, force)` for each lane's force `(fx, fy)`: the terms added bead
+/// by bead with their scalar formulas, in their place in the sum.
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn per_lane(fx: __m512d, fy: __m512d, f: impl Fn(usize, DVec2) -> DVec2) -> (__m512d, __m512d) {
+    let (mut ax, mut ay) = ([0.0f64; 8], [0.0f64; 8]);
+    // SAFETY: the arrays hold 8 values each.
+    unsafe {
+        _mm512_storeu_pd(ax.as_mut_ptr(), fx);
+        _mm512_storeu_pd(ay.as_mut_ptr(), fy);
+    }
+    for l in 0..8 {
+        let g = f(l, DVec2::new(ax[l], ay[l]));
+        (ax[l], ay[l]) = (g.x, g.y);
+    }
+    // SAFETY: as above.
+    unsafe { (_mm512_loadu_pd(ax.as_ptr()), _mm512_loadu_pd(ay.as_ptr())) }
+}
+
+/// Bead `i` of a flat `[x0, y0, …]` array.
+#[inline(always)]
+fn at(v: &[f64], i: usize) -> DVec2 {
+    DVec2::new(v[2 * i], v[2 * i + 1])
 }
 
 /// `−a`, lane by lane (the sign bit flipped, as scalar negation).
@@ -195,12 +239,35 @@ pub(super) unsafe fn eight(
             keep(n_ok, _mm512_mul_pd(dny, sn)),
         );
 
+        if e.bond_damping != 0.0 {
+            (fx, fy) = per_lane(fx, fy, |l, f| {
+                let i = i0 + l;
+                let (ip, inx) = (e.prev[i] as usize, e.next[i] as usize);
+                let (xi, vi) = (at(e.pos, i), at(e.vel, i));
+                f + (bonds::damping_force(at(e.pos, ip) - xi, at(e.vel, ip) - vi, e.bond_damping)
+                    + bonds::damping_force(
+                        at(e.pos, inx) - xi,
+                        at(e.vel, inx) - vi,
+                        e.bond_damping,
+                    ))
+            });
+        }
+
         // Pressure: `0.5 P (s_y, −s_x)` with `s = x_next − x_prev`.
         let (sx, sy) = (_mm512_sub_pd(xn, xp), _mm512_sub_pd(yn, yp));
         if e.pressure_on {
             let hp = _mm512_mul_pd(_mm512_set1_pd(0.5), _mm512_loadu_pd(pt.as_ptr()));
             fx = _mm512_add_pd(fx, _mm512_mul_pd(hp, sy));
             fy = _mm512_add_pd(fy, _mm512_mul_pd(hp, neg(sx)));
+        }
+        if e.bending != 0.0 {
+            (fx, fy) = per_lane(fx, fy, |l, f| {
+                let i = i0 + l;
+                let (ip, inx) = (e.prev[i] as usize, e.next[i] as usize);
+                let (ipp, inn) = (e.prev[ip] as usize, e.next[inx] as usize);
+                let x = [ipp, ip, i, inx, inn].map(|b| at(e.pos, b));
+                f + bending::force(x, e.bending)
+            });
         }
         // Drag: `−γ v`.
         let g = _mm512_set1_pd(-e.drag);
@@ -334,6 +401,19 @@ pub(super) unsafe fn eight(
         }
         fx = _mm512_add_pd(fx, fcx);
         fy = _mm512_add_pd(fy, fcy);
+        if let Some(w) = &e.walls {
+            (fx, fy) = per_lane(fx, fy, |l, f| {
+                f + walls::force(at(e.pos, i0 + l), w.size, w.stiffness, w.range)
+            });
+        }
+        if let Some(n) = &e.noise {
+            (fx, fy) = per_lane(fx, fy, |l, f| {
+                let i = i0 + l;
+                let c = e.bead_cell[i] as usize;
+                let local = i as u32 - e.rings[c].start;
+                f + noise::force(n.seed, n.step, n.cells[c].id, local, n.amplitude)
+            });
+        }
 
         let (a, b) = join(fx, fy);
         _mm512_storeu_pd(force.as_mut_ptr(), a);
