@@ -13,10 +13,7 @@ fn step(c: &mut Criterion) {
         ("all_terms", Terms::default()),
         (
             "no_friction_pressure",
-            Terms {
-                pressure: false,
-                friction: false,
-            },
+            Terms::default().without_friction_pressure(),
         ),
     ] {
         let mut sim = confluent_tissue(&Scenario::default(), 10_000, 1);

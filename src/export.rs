@@ -282,10 +282,7 @@ pub fn export_lammps(
         .vel
         .iter_mut()
         .for_each(|v| *v = glam::DVec2::ZERO);
-    sim.set_terms(Terms {
-        pressure: false,
-        friction: false,
-    });
+    sim.set_terms(Terms::default().without_friction_pressure());
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let write = |name: &str, text: String| {
         let p = dir.join(name);

@@ -179,7 +179,11 @@ mod tests {
             assert_eq!(got.max_d2.to_bits(), (d * d).to_bits());
             let mut x = x0.clone();
             v[moving].x = f64::NAN;
-            assert!(kick_drift(&mut x, &mut v, &f, 0.5, 0.1, &x0, 1e9).max_d2.is_nan());
+            assert!(
+                kick_drift(&mut x, &mut v, &f, 0.5, 0.1, &x0, 1e9)
+                    .max_d2
+                    .is_nan()
+            );
         }
     }
 

@@ -83,6 +83,10 @@ enum Command {
         /// start, and the static step at its final size.
         #[arg(long)]
         growing: bool,
+        /// Keep to the bead-by-bead force loop (same bits as the eight-lane
+        /// AVX-512 loop, which is used by default where the CPU has it).
+        #[arg(long)]
+        scalar: bool,
     },
     /// Export the benchmark tissue of about N beads for LAMMPS (data file,
     /// input script, contact table) with cedem's forces at step 0.
@@ -202,15 +206,20 @@ fn main() -> ExitCode {
             threads,
             scenario,
             growing,
+            scalar,
         } => {
             let base = match base_scenario(scenario.as_deref()) {
                 Ok(s) => s,
                 Err(code) => return code,
             };
+            let terms = cedem::forces::Terms {
+                lanes: !scalar,
+                ..Default::default()
+            };
             let run = if growing {
-                bench_growing(&base, beads, steps, threads)
+                bench_growing(&base, beads, steps, threads, terms)
             } else {
-                bench(&base, beads, steps, threads)
+                bench(&base, beads, steps, threads, terms)
             };
             match run {
                 Ok(line) => {
@@ -577,6 +586,17 @@ fn load(path: &Path, set: &[String]) -> Result<Scenario, ExitCode> {
     Ok(s)
 }
 
+/// Which force loop a simulation's step takes, for the bench report.
+fn force_loop(sim: &cedem::simulation::Simulation) -> &'static str {
+    let lanes =
+        cedem::forces::uses_lanes(&sim.model, &sim.neighbours, sim.tissue.n_beads(), sim.terms);
+    if lanes {
+        "eight lanes (AVX-512)"
+    } else {
+        "bead by bead"
+    }
+}
+
 /// Runs `cedem bench --growing`: a growing tissue, then the static step on
 /// a confluent tissue of the growing one's final size.
 fn bench_growing(
@@ -584,13 +604,16 @@ fn bench_growing(
     beads: usize,
     steps: u64,
     threads: usize,
+    terms: cedem::forces::Terms,
 ) -> Result<String, String> {
     use cedem::bench::{confluent_tissue, growing_tissue, time_growth, time_steps};
     let pool = runner::pool(threads)?;
     pool.install(|| {
         let mut sim = growing_tissue(base, beads, 1)?;
+        sim.set_terms(terms);
         let growth = time_growth(&mut sim, steps)?;
         let mut fixed = confluent_tissue(base, growth.beads[1], 1);
+        fixed.set_terms(terms);
         let warm = (steps / 10).max(5);
         let stat = time_steps(&mut fixed, steps, warm)?;
         let line = serde_json::json!({
@@ -599,6 +622,7 @@ fn bench_growing(
             "growing": growth,
             "static": { "beads": fixed.tissue.n_beads(), "bead_steps_per_second": stat.bead_steps_per_second },
             "growing_over_static": growth.bead_steps_per_second / stat.bead_steps_per_second,
+            "force_loop": force_loop(&fixed),
             "version": cedem::VERSION,
         });
         Ok(line.to_string())
@@ -606,17 +630,21 @@ fn bench_growing(
 }
 
 /// Runs `cedem bench`: all terms, then friction and pressure off.
-fn bench(base: &Scenario, beads: usize, steps: u64, threads: usize) -> Result<String, String> {
+fn bench(
+    base: &Scenario,
+    beads: usize,
+    steps: u64,
+    threads: usize,
+    terms: cedem::forces::Terms,
+) -> Result<String, String> {
     use cedem::bench::{confluent_tissue, list_occupancy, peak_rss_bytes, time_steps};
     let pool = runner::pool(threads)?;
     pool.install(|| {
         let mut sim = confluent_tissue(base, beads, 1);
+        sim.set_terms(terms);
         let warm = (steps / 10).max(5);
         let full = time_steps(&mut sim, steps, warm)?;
-        sim.set_terms(cedem::forces::Terms {
-            pressure: false,
-            friction: false,
-        });
+        sim.set_terms(terms.without_friction_pressure());
         let bare = time_steps(&mut sim, steps, warm)?;
         let (entries, in_range) = list_occupancy(&sim);
         let line = serde_json::json!({
@@ -631,6 +659,7 @@ fn bench(base: &Scenario, beads: usize, steps: u64, threads: usize) -> Result<St
             "neighbour_rebuilds": sim.neighbours.rebuilds,
             "list_entries_per_bead": entries,
             "pairs_in_range_per_bead": in_range,
+            "force_loop": force_loop(&sim),
             "version": cedem::VERSION,
         });
         Ok(line.to_string())

@@ -25,14 +25,18 @@ use contact::ContactLaw;
 use glam::DVec2;
 use rayon::prelude::*;
 
-/// Which terms to evaluate: all of them normally; benchmarks and the LAMMPS
-/// comparison switch friction and pressure off.
+/// Which terms to evaluate, and how: all of them normally; benchmarks and
+/// the LAMMPS comparison switch friction and pressure off.
 #[derive(Debug, Clone, Copy)]
 pub struct Terms {
     /// Growth pressure.
     pub pressure: bool,
     /// Inter-membrane friction.
     pub friction: bool,
+    /// Use the eight-lane loop (`forces::wide`) where the CPU has AVX-512.
+    /// `false` keeps to the bead-by-bead loop: the same bits, slower (for
+    /// comparisons: `cedem bench --scalar`).
+    pub lanes: bool,
 }
 
 impl Default for Terms {
@@ -40,7 +44,33 @@ impl Default for Terms {
         Terms {
             pressure: true,
             friction: true,
+            lanes: true,
         }
+    }
+}
+
+impl Terms {
+    /// All terms but friction and pressure (the LAMMPS comparison's physics).
+    pub fn without_friction_pressure(self) -> Terms {
+        Terms {
+            pressure: false,
+            friction: false,
+            ..self
+        }
+    }
+}
+
+/// Whether [`compute`] takes the eight-lane loop for this model and list
+/// (AVX-512 present, `terms.lanes` on, indices within its 32-bit range).
+pub fn uses_lanes(model: &Model, nl: &NeighbourList, beads: usize, terms: Terms) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        terms.lanes && wide::supported(model, beads, nl.rows().2)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (model, nl, beads, terms);
+        false
     }
 }
 
@@ -49,7 +79,7 @@ impl Default for Terms {
 /// terms use `tissue.vel` as it stands (the half-step velocity in the
 /// integrator).
 pub fn compute(tissue: &mut Tissue, model: &Model, nl: &NeighbourList, seed: u64, terms: Terms) {
-    kernel(tissue, model, nl, seed, terms, None, true);
+    kernel(tissue, model, nl, seed, terms, None);
 }
 
 /// [`compute`], then the closing half kick of velocity Verlet,
@@ -67,10 +97,10 @@ pub fn compute_and_kick(
     h: f64,
 ) {
     if velocity_coupled(model, terms) {
-        kernel(tissue, model, nl, seed, terms, None, true);
+        kernel(tissue, model, nl, seed, terms, None);
         crate::integrator::kick(&mut tissue.vel, &tissue.force, h);
     } else {
-        kernel(tissue, model, nl, seed, terms, Some(h), true);
+        kernel(tissue, model, nl, seed, terms, Some(h));
     }
 }
 
@@ -86,7 +116,7 @@ fn friction_active(model: &Model, terms: Terms) -> bool {
 
 /// The gather loop. With `kick = Some(h)` (only when not
 /// [`velocity_coupled`]) each bead also gets `v += h F` once its force is
-/// known. `vector: false` keeps to the bead-by-bead loop (for tests).
+/// known.
 fn kernel(
     tissue: &mut Tissue,
     model: &Model,
@@ -94,7 +124,6 @@ fn kernel(
     seed: u64,
     terms: Terms,
     kick: Option<f64>,
-    vector: bool,
 ) {
     let Tissue {
         pos,
@@ -202,8 +231,7 @@ fn kernel(
     // (`wide::eight`); the closure above for the others, bead by bead.
     #[cfg(target_arch = "x86_64")]
     let (list, count, stride) = nl.rows();
-    #[cfg(target_arch = "x86_64")]
-    let wide_ok = vector && wide::supported(model, pos.len(), stride);
+    let wide_ok = uses_lanes(model, nl, pos.len(), terms);
     #[cfg(target_arch = "x86_64")]
     let base = || wide::Eight {
         pos: flat(pos),
@@ -244,9 +272,6 @@ fn kernel(
             cells,
         }),
     };
-    #[cfg(not(target_arch = "x86_64"))]
-    let wide_ok = false;
-    let _ = vector;
 
     match kick {
         None => {
@@ -429,7 +454,15 @@ mod tests {
         let h = 0.37 * sim.model.dt;
         for pressure in [true, false] {
             for friction in [true, false] {
-                let terms = Terms { pressure, friction };
+                let terms = Terms {
+                    pressure,
+                    friction,
+                    lanes: true,
+                };
+                let scalar = Terms {
+                    lanes: false,
+                    ..terms
+                };
                 let kicks = if velocity_coupled(&sim.model, terms) {
                     vec![None]
                 } else {
@@ -437,17 +470,9 @@ mod tests {
                 };
                 for kick in kicks {
                     let mut a = sim.tissue.clone();
-                    kernel(
-                        &mut a,
-                        &sim.model,
-                        &sim.neighbours,
-                        seed,
-                        terms,
-                        kick,
-                        false,
-                    );
+                    kernel(&mut a, &sim.model, &sim.neighbours, seed, scalar, kick);
                     let mut b = sim.tissue.clone();
-                    kernel(&mut b, &sim.model, &sim.neighbours, seed, terms, kick, true);
+                    kernel(&mut b, &sim.model, &sim.neighbours, seed, terms, kick);
                     assert!(a.force.iter().any(|f| *f != DVec2::ZERO));
                     assert!(a.contact.iter().any(|f| *f != DVec2::ZERO));
                     let bits = |v: &[DVec2]| -> Vec<[u64; 2]> {
@@ -525,69 +550,5 @@ mod tests {
         assert_eq!(a.force, b.force);
         assert_eq!(a.contact, b.contact);
         assert_eq!(a.vel, b.vel);
-    }
-}
-
-#[cfg(test)]
-mod timing {
-    use super::*;
-
-    /// Development aid: alternates the scalar and eight-lane loops on one
-    /// tissue and prints their medians (asserts nothing).
-    #[test]
-    #[ignore]
-    fn kernel_timing() {
-        let beads: usize = std::env::var("BEADS")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(100_000);
-        let mut sim = crate::bench::confluent_tissue(&crate::config::Scenario::default(), beads, 3);
-        for _ in 0..50 {
-            sim.step().unwrap();
-        }
-        let seed = sim.scenario.run.seed;
-        for terms in [
-            Terms::default(),
-            Terms {
-                pressure: false,
-                friction: false,
-            },
-        ] {
-            let kick = (!velocity_coupled(&sim.model, terms)).then_some(1e-12);
-            let (mut ta, mut tb) = (vec![], vec![]);
-            let mut t = sim.tissue.clone();
-            for _ in 0..15 {
-                let s = std::time::Instant::now();
-                for _ in 0..10 {
-                    kernel(
-                        &mut t,
-                        &sim.model,
-                        &sim.neighbours,
-                        seed,
-                        terms,
-                        kick,
-                        false,
-                    );
-                }
-                ta.push(s.elapsed().as_secs_f64());
-                let s = std::time::Instant::now();
-                for _ in 0..10 {
-                    kernel(&mut t, &sim.model, &sim.neighbours, seed, terms, kick, true);
-                }
-                tb.push(s.elapsed().as_secs_f64());
-            }
-            let ratios: Vec<f64> = ta.iter().zip(&tb).map(|(a, b)| a / b).collect();
-            let med = |mut v: Vec<f64>| {
-                v.sort_by(f64::total_cmp);
-                v[v.len() / 2]
-            };
-            let n = (t.n_beads() * 10) as f64;
-            println!(
-                "{terms:?}: scalar {:.3e} bead/s, eight lanes {:.3e} bead/s, ratio median {:.3}",
-                n / med(ta.clone()),
-                n / med(tb.clone()),
-                med(ratios)
-            );
-        }
     }
 }
