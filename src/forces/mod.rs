@@ -520,7 +520,27 @@ mod tests {
                 sim.step().unwrap();
             }
         }
-        for sim in [&confluent(3000), &confluent(1003), &mixture, &open, &walls] {
+        // Three types: the type-pair tables no longer fit one register.
+        let mut three = confluent(2000);
+        let soft = three.model.types[1].clone();
+        three.model.types.push(crate::model::TypeParams {
+            name: "third".into(),
+            stiffness: 600.0,
+            ..soft
+        });
+        three.model.adhesion = (0..9).map(|k| 150.0 + 10.0 * k as f64).collect();
+        three.model.friction = (0..9).map(|k| 0.2 * k as f64).collect();
+        for c in (0..three.n_cells()).step_by(3) {
+            three.tissue.cells[c].type_id = 2;
+            let ring = three.tissue.rings[c].clone();
+            for b in ring {
+                three.tissue.bead_type[b as usize] = 2;
+            }
+        }
+        for _ in 0..100 {
+            three.step().unwrap();
+        }
+        for sim in [&confluent(3000), &confluent(1003), &mixture, &open, &walls, &three] {
             assert_lanes_agree(sim);
         }
     }

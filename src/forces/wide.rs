@@ -156,6 +156,33 @@ fn at(v: &[f64], i: usize) -> DVec2 {
     DVec2::new(v[2 * i], v[2 * i + 1])
 }
 
+/// A type-pair table of at most 8 entries as one register (zero-padded).
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn in_register(t: &[f64]) -> __m512d {
+    let mut a = [0.0f64; 8];
+    a[..t.len()].copy_from_slice(t);
+    // SAFETY: `a` holds 8 values.
+    unsafe { _mm512_loadu_pd(a.as_ptr()) }
+}
+
+/// `t[law]` in the lanes of `mask` (zero elsewhere): a permutation of the
+/// register copy when the table has one, else a gather.
+///
+/// # Safety
+/// Every unmasked `law` must index `t`.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn table(t: &[f64], reg: Option<__m512d>, mask: __mmask8, law: __m256i) -> __m512d {
+    match reg {
+        Some(r) => _mm512_maskz_permutexvar_pd(mask, _mm512_cvtepu32_epi64(law), r),
+        // SAFETY: by the caller's contract.
+        None => unsafe {
+            _mm512_mask_i32gather_pd::<8>(_mm512_setzero_pd(), mask, law, t.as_ptr())
+        },
+    }
+}
+
 /// `−a`, lane by lane (the sign bit flipped, as scalar negation).
 #[inline]
 #[target_feature(enable = "avx512f")]
@@ -318,6 +345,9 @@ pub(super) unsafe fn eight(
         let r_a = _mm512_set1_pd(e.adhesion_range);
         let (mut fcx, mut fcy) = (zero, zero);
         let row_law = _mm256_mullo_epi32(ti, _mm256_set1_epi32(e.nt as i32));
+        // Up to 8 type pairs (one or two types): the tables in registers.
+        let small =
+            (e.adhesion.len() <= 8).then(|| (in_register(e.adhesion), in_register(e.friction)));
         for t in 0..longest {
             let tv = _mm256_set1_epi32(t as i32);
             let valid = _mm256_cmpgt_epu32_mask(count, tv);
@@ -366,7 +396,7 @@ pub(super) unsafe fn eight(
                 e.bead_type.as_ptr() as *const i32,
             );
             let law = _mm256_add_epi32(row_law, tj);
-            let ka = _mm512_mask_i32gather_pd::<8>(zero, other, law, e.adhesion.as_ptr());
+            let ka = table(e.adhesion, small.map(|t| t.0), other, law);
             let ra = keep(other, r_a);
             let r = _mm512_sqrt_pd(r2);
             let rep = keep(
@@ -387,7 +417,7 @@ pub(super) unsafe fn eight(
             fcx = _mm512_mask_add_pd(fcx, other, fcx, cx);
             fcy = _mm512_mask_add_pd(fcy, other, fcy, cy);
             if e.friction_on {
-                let mu = _mm512_mask_i32gather_pd::<8>(zero, other, law, e.friction.as_ptr());
+                let mu = table(e.friction, small.map(|t| t.1), other, law);
                 let rub = other & _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(mu, zero);
                 if rub != 0 {
                     let (vxj, vyj) = gather_xy(e.vel, rub, j);
