@@ -75,23 +75,12 @@ pub fn kick_drift(
         .zip(force.par_chunks(CHUNK))
         .enumerate()
         .map(|(c, ((x, v), f))| {
-            let (mut max_d2, mut finite, mut moved) = (0.0f64, true, false);
             let reference = if same {
                 &reference[c * CHUNK..c * CHUNK + x.len()]
             } else {
                 &[]
             };
-            for k in 0..x.len() {
-                v[k] += f[k] * h;
-                let d = v[k] * dt;
-                x[k] += d;
-                let d2 = d.length_squared();
-                finite &= d2.is_finite();
-                max_d2 = max_d2.max(d2);
-                if same {
-                    moved |= (x[k] - reference[k]).length_squared() > limit2;
-                }
-            }
+            let (max_d2, finite, moved) = kick_drift_chunk(x, v, f, reference, h, dt, limit2);
             (if finite { max_d2 } else { f64::NAN }, moved)
         })
         .reduce(
@@ -113,6 +102,106 @@ pub fn kick_drift(
 
 /// Beads per parallel work item of the passes over all beads.
 const CHUNK: usize = 1024;
+
+/// [`kick_drift`] on one chunk: the largest squared displacement, whether
+/// every one was finite, and whether a bead moved farther than
+/// `sqrt(limit2)` from `reference` (not checked when `reference` is empty).
+/// Eight beads at a time with AVX-512 where the CPU has it (the same IEEE
+/// operations per component, so the same bits).
+fn kick_drift_chunk(
+    x: &mut [DVec2],
+    v: &mut [DVec2],
+    f: &[DVec2],
+    reference: &[DVec2],
+    h: f64,
+    dt: f64,
+    limit2: f64,
+) -> (f64, bool, bool) {
+    let (mut max_d2, mut finite, mut moved) = (0.0f64, true, false);
+    let mut start = 0;
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has AVX-512F (checked just above).
+        (max_d2, finite, moved) = unsafe { wide::kick_drift(x, v, f, reference, h, dt, limit2) };
+        start = x.len() / 8 * 8;
+    }
+    let check = !reference.is_empty();
+    for k in start..x.len() {
+        v[k] += f[k] * h;
+        let d = v[k] * dt;
+        x[k] += d;
+        let d2 = d.length_squared();
+        finite &= d2.is_finite();
+        max_d2 = max_d2.max(d2);
+        if check {
+            moved |= (x[k] - reference[k]).length_squared() > limit2;
+        }
+    }
+    (max_d2, finite, moved)
+}
+
+/// [`kick_drift_chunk`] on the whole groups of eight beads, with AVX-512.
+#[cfg(target_arch = "x86_64")]
+mod wide {
+    use glam::DVec2;
+    use std::arch::x86_64::*;
+
+    /// Sums of adjacent pairs `[a0 + a1, a1 + a0, a2 + a3, …]`: per bead,
+    /// `x² + y²` in both of its lanes (as `DVec2::length_squared`).
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn pair_sums(a: __m512d) -> __m512d {
+        _mm512_add_pd(a, _mm512_permute_pd::<0x55>(a))
+    }
+
+    /// # Safety
+    /// The CPU must have AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn kick_drift(
+        x: &mut [DVec2],
+        v: &mut [DVec2],
+        f: &[DVec2],
+        reference: &[DVec2],
+        h: f64,
+        dt: f64,
+        limit2: f64,
+    ) -> (f64, bool, bool) {
+        let n = x.len() / 8 * 8;
+        assert!(v.len() >= n && f.len() >= n && (reference.is_empty() || reference.len() >= n));
+        let check = !reference.is_empty();
+        let (hv, dtv, lim) = (
+            _mm512_set1_pd(h),
+            _mm512_set1_pd(dt),
+            _mm512_set1_pd(limit2),
+        );
+        let inf = _mm512_set1_pd(f64::INFINITY);
+        let (mut max_d2, mut finite, mut moved) = (_mm512_setzero_pd(), 0xffu8, 0u8);
+        // SAFETY: `DVec2` is `repr(C)` of two `f64`; bead `k .. k + 8` is
+        // `f64` `2k .. 2k + 16`, in bounds as `k + 8 <= n` (asserted above).
+        unsafe {
+            let (xp, vp) = (x.as_mut_ptr() as *mut f64, v.as_mut_ptr() as *mut f64);
+            let (fp, rp) = (f.as_ptr() as *const f64, reference.as_ptr() as *const f64);
+            for k in (0..2 * n).step_by(8) {
+                let vk = _mm512_add_pd(
+                    _mm512_loadu_pd(vp.add(k)),
+                    _mm512_mul_pd(_mm512_loadu_pd(fp.add(k)), hv),
+                );
+                _mm512_storeu_pd(vp.add(k), vk);
+                let d = _mm512_mul_pd(vk, dtv);
+                let xk = _mm512_add_pd(_mm512_loadu_pd(xp.add(k)), d);
+                _mm512_storeu_pd(xp.add(k), xk);
+                let d2 = pair_sums(_mm512_mul_pd(d, d));
+                finite &= _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(d2), inf);
+                max_d2 = _mm512_max_pd(max_d2, d2);
+                if check {
+                    let e = _mm512_sub_pd(xk, _mm512_loadu_pd(rp.add(k)));
+                    moved |= _mm512_cmp_pd_mask::<_CMP_GT_OQ>(pair_sums(_mm512_mul_pd(e, e)), lim);
+                }
+            }
+        }
+        (_mm512_reduce_max_pd(max_d2), finite == 0xff, moved != 0)
+    }
+}
 
 /// Undoes a drift, for keeping the last good state after a blow-up.
 pub fn undo_drift(pos: &mut [DVec2], vel: &[DVec2], dt: f64) {

@@ -540,7 +540,14 @@ mod tests {
         for _ in 0..100 {
             three.step().unwrap();
         }
-        for sim in [&confluent(3000), &confluent(1003), &mixture, &open, &walls, &three] {
+        for sim in [
+            &confluent(3000),
+            &confluent(1003),
+            &mixture,
+            &open,
+            &walls,
+            &three,
+        ] {
             assert_lanes_agree(sim);
         }
     }
