@@ -124,6 +124,43 @@ unsafe fn gather_xy(v: &[f64], mask: __mmask8, idx: __m256i) -> (__m512d, __m512
     }
 }
 
+/// `x` and `y` of the beads `idx` (each bead's `prev` or `next`), where most
+/// are the bead `shift` places along the arrays: one contiguous load, and a
+/// gather for the lanes at ring ends only.
+///
+/// # Safety
+/// As [`gather_xy`]; `beads` holds `i0 .. i0 + 8`, all bead indices.
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl")]
+unsafe fn neighbours_along(
+    v: &[f64],
+    i0: usize,
+    shift: isize,
+    idx: __m256i,
+    beads: __m256i,
+) -> (__m512d, __m512d) {
+    let first = i0 as isize + shift;
+    if first < 0 || (first as usize + 8) * 2 > v.len() {
+        // SAFETY: by the caller's contract.
+        return unsafe { gather_xy(v, 0xff, idx) };
+    }
+    let along = _mm256_add_epi32(beads, _mm256_set1_epi32(shift as i32));
+    let odd = _mm256_cmpneq_epi32_mask(idx, along);
+    // SAFETY: beads `first .. first + 8` are in bounds (checked above).
+    unsafe {
+        let p = v.as_ptr().add(2 * first as usize);
+        let (x, y) = split(_mm512_loadu_pd(p), _mm512_loadu_pd(p.add(8)));
+        if odd == 0 {
+            return (x, y);
+        }
+        let i2 = _mm256_slli_epi32::<1>(idx);
+        (
+            _mm512_mask_i32gather_pd::<8>(x, odd, i2, v.as_ptr()),
+            _mm512_mask_i32gather_pd::<8>(y, odd, i2, v.as_ptr().add(1)),
+        )
+    }
+}
+
 /// `(m ? a : +0.0)`, the scalar `if c { a } else { 0.0 }`.
 #[inline]
 #[target_feature(enable = "avx512f")]
@@ -220,7 +257,6 @@ pub(super) unsafe fn eight(
     // SAFETY: bounds of the contiguous loads are asserted above; gathered
     // indices are valid by the caller's contract.
     unsafe {
-        let all: __mmask8 = 0xff;
         let zero = _mm512_setzero_pd();
         let p = e.pos.as_ptr().add(2 * i0);
         let (xi, yi) = split(_mm512_loadu_pd(p), _mm512_loadu_pd(p.add(8)));
@@ -232,8 +268,12 @@ pub(super) unsafe fn eight(
         let prev = _mm256_loadu_si256(e.prev.as_ptr().add(i0) as *const __m256i);
         let next = _mm256_loadu_si256(e.next.as_ptr().add(i0) as *const __m256i);
         let ti = _mm256_loadu_si256(e.bead_type.as_ptr().add(i0) as *const __m256i);
-        let (xp, yp) = gather_xy(e.pos, all, prev);
-        let (xn, yn) = gather_xy(e.pos, all, next);
+        let beads = _mm256_add_epi32(
+            _mm256_set1_epi32(i0 as i32),
+            _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0),
+        );
+        let (xp, yp) = neighbours_along(e.pos, i0, -1, prev, beads);
+        let (xn, yn) = neighbours_along(e.pos, i0, 1, next, beads);
         let (mut kt, mut lt, mut pt) = ([0.0f64; 8], [0.0f64; 8], [0.0f64; 8]);
         for l in 0..8 {
             let tp = &e.types[e.bead_type[i0 + l] as usize];
@@ -327,8 +367,6 @@ pub(super) unsafe fn eight(
         let ring_start = _mm256_loadu_si256(starts.as_ptr() as *const __m256i);
         let ring_len = _mm256_loadu_si256(lens.as_ptr() as *const __m256i);
         let count = _mm256_loadu_si256(e.count.as_ptr().add(i0) as *const __m256i);
-        let iota = _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0);
-        let beads = _mm256_add_epi32(_mm256_set1_epi32(i0 as i32), iota);
         let row = _mm256_mullo_epi32(beads, _mm256_set1_epi32(e.stride as i32));
         let mut counts = [0u32; 8];
         _mm256_storeu_si256(counts.as_mut_ptr() as *mut __m256i, count);
