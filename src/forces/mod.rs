@@ -247,6 +247,8 @@ fn kernel(
         types: &model.types,
         adhesion: &model.adhesion,
         friction: &model.friction,
+        adhesion8: wide::small_table(&model.adhesion),
+        friction8: wide::small_table(&model.friction),
         nt,
         repulsion_stiffness: model.repulsion_stiffness,
         repulsion_range: model.repulsion_range,

@@ -39,6 +39,10 @@ pub(super) struct Eight<'a> {
     /// Per type pair (`ti·nt + tj`): adhesion stiffness, friction.
     pub adhesion: &'a [f64],
     pub friction: &'a [f64],
+    /// The same tables padded to one register, when they fit
+    /// ([`small_table`]).
+    pub adhesion8: Option<[f64; 8]>,
+    pub friction8: Option<[f64; 8]>,
     /// Number of types.
     pub nt: usize,
     pub repulsion_stiffness: f64,
@@ -193,14 +197,14 @@ fn at(v: &[f64], i: usize) -> DVec2 {
     DVec2::new(v[2 * i], v[2 * i + 1])
 }
 
-/// A type-pair table of at most 8 entries as one register (zero-padded).
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn in_register(t: &[f64]) -> __m512d {
-    let mut a = [0.0f64; 8];
-    a[..t.len()].copy_from_slice(t);
-    // SAFETY: `a` holds 8 values.
-    unsafe { _mm512_loadu_pd(a.as_ptr()) }
+/// A type-pair table of at most 8 entries, zero-padded to 8 (for one
+/// register); `None` for a longer one.
+pub(super) fn small_table(t: &[f64]) -> Option<[f64; 8]> {
+    (t.len() <= 8).then(|| {
+        let mut a = [0.0f64; 8];
+        a[..t.len()].copy_from_slice(t);
+        a
+    })
 }
 
 /// `t[law]` in the lanes of `mask` (zero elsewhere): a permutation of the
@@ -384,8 +388,10 @@ pub(super) unsafe fn eight(
         let (mut fcx, mut fcy) = (zero, zero);
         let row_law = _mm256_mullo_epi32(ti, _mm256_set1_epi32(e.nt as i32));
         // Up to 8 type pairs (one or two types): the tables in registers.
-        let small =
-            (e.adhesion.len() <= 8).then(|| (in_register(e.adhesion), in_register(e.friction)));
+        let small = match (&e.adhesion8, &e.friction8) {
+            (Some(a), Some(f)) => Some((_mm512_loadu_pd(a.as_ptr()), _mm512_loadu_pd(f.as_ptr()))),
+            _ => None,
+        };
         for t in 0..longest {
             let tv = _mm256_set1_epi32(t as i32);
             let valid = _mm256_cmpgt_epu32_mask(count, tv);
