@@ -598,7 +598,8 @@ fn force_loop(sim: &cedem::simulation::Simulation) -> &'static str {
 }
 
 /// Runs `cedem bench --growing`: a growing tissue, then the static step on
-/// a confluent tissue of the growing one's final size.
+/// a confluent tissue of the growing one's final size, then the grown
+/// tissue itself with division off.
 fn bench_growing(
     base: &Scenario,
     beads: usize,
@@ -616,12 +617,23 @@ fn bench_growing(
         fixed.set_terms(terms);
         let warm = (steps / 10).max(5);
         let stat = time_steps(&mut fixed, steps, warm)?;
+        // The grown tissue itself with division off: the same contacts and
+        // motion, without the division checks, new rings and re-sorts.
+        sim.steps_per_division = u64::MAX;
+        let grown = time_steps(&mut sim, steps / 4, 0)?;
         let line = serde_json::json!({
             "threads": rayon::current_num_threads(),
             "steps": steps,
             "growing": growth,
             "static": { "beads": fixed.tissue.n_beads(), "bead_steps_per_second": stat.bead_steps_per_second },
             "growing_over_static": growth.bead_steps_per_second / stat.bead_steps_per_second,
+            "grown_without_division": {
+                "beads": sim.tissue.n_beads(),
+                "bead_steps_per_second": grown.bead_steps_per_second,
+                "pairs_in_range_per_bead": cedem::bench::list_occupancy(&sim).1,
+            },
+            "static_pairs_in_range_per_bead": cedem::bench::list_occupancy(&fixed).1,
+            "growing_over_grown_without_division": growth.bead_steps_per_second / grown.bead_steps_per_second,
             "force_loop": force_loop(&fixed),
             "version": cedem::VERSION,
         });
