@@ -5,6 +5,7 @@ cedem.load. Small tissues, so that the whole file takes seconds."""
 import _thread
 import json
 import os
+import signal
 import subprocess
 import threading
 import time
@@ -253,6 +254,10 @@ def test_stop_at_confluence_as_the_command_line(tmp_path):
 
 def interrupt_after(seconds):
     """Ctrl-C for the main thread after `seconds`, as a signal would."""
+    # Started from a parent that ignores SIGINT (a shell's background job),
+    # Python leaves SIGINT ignored and `interrupt_main` does nothing: install
+    # the handler an interactive interpreter has.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     t = threading.Timer(seconds, _thread.interrupt_main)
     t.start()
     return t

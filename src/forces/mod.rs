@@ -2,8 +2,10 @@
 //! that sums them per bead.
 //!
 //! The loop runs in parallel over beads; each bead sums its own terms in a
-//! fixed order (bonds, pressure, bending, drag, contacts in neighbour-list
-//! order, walls, noise), so the forces are bit-identical at any thread count.
+//! fixed order (bonds, bond damping, pressure, bending, drag, contacts in
+//! neighbour-list order, walls, noise), so the forces are bit-identical at
+//! any thread count. Where the CPU has AVX-512, `wide` runs the same loop
+//! eight beads at a time with the same bits.
 
 pub mod bending;
 pub mod bonds;
