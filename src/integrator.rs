@@ -120,7 +120,7 @@ fn kick_drift_chunk(
     let (mut max_d2, mut finite, mut moved) = (0.0f64, true, false);
     let mut start = 0;
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
+    if crate::avx512::available() {
         // SAFETY: the CPU has AVX-512F (checked just above).
         (max_d2, finite, moved) = unsafe { wide::kick_drift(x, v, f, reference, h, dt, limit2) };
         start = x.len() / 8 * 8;

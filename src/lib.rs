@@ -7,6 +7,8 @@
 //! `../shared/MODEL.md`); `ARCHITECTURE.md` describes the data flow.
 
 pub mod analysis;
+#[cfg(target_arch = "x86_64")]
+pub mod avx512;
 pub mod bench;
 pub mod checkpoint;
 pub mod config;

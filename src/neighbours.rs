@@ -89,10 +89,10 @@ impl CellGrid {
         iy * self.nx + ix
     }
 
-    /// Calls `f(j)` for every bead in the bins around bead `i`'s bin, each
-    /// once, in a fixed order.
+    /// Calls `f(beads)` with the beads of each bin around bead `i`'s bin
+    /// (each bin once, in a fixed order; a bin's beads in index order).
     #[inline]
-    pub fn for_each_candidate(&self, i: usize, mut f: impl FnMut(usize)) {
+    pub fn for_each_bin(&self, i: usize, mut f: impl FnMut(&[u32])) {
         let b = self.bin_of[i] as usize;
         let (bx, by) = ((b % self.nx) as i64, (b / self.nx) as i64);
         let (nx, ny) = (self.nx as i64, self.ny as i64);
@@ -103,11 +103,16 @@ impl CellGrid {
         for &y in ys.iter().flatten() {
             for &x in xs.iter().flatten() {
                 let bin = (y * nx + x) as usize;
-                for &j in &self.beads[self.start[bin] as usize..self.start[bin + 1] as usize] {
-                    f(j as usize);
-                }
+                f(&self.beads[self.start[bin] as usize..self.start[bin + 1] as usize]);
             }
         }
+    }
+
+    /// Calls `f(j)` for every bead in the bins around bead `i`'s bin, each
+    /// once, in a fixed order ([`CellGrid::for_each_bin`]'s).
+    #[inline]
+    pub fn for_each_candidate(&self, i: usize, mut f: impl FnMut(usize)) {
+        self.for_each_bin(i, |beads| beads.iter().for_each(|&j| f(j as usize)));
     }
 }
 
@@ -281,7 +286,6 @@ impl NeighbourList {
         self.reference.clear();
         self.reference.extend_from_slice(pos);
         self.count.resize(n, 0);
-        let c2 = rule.cutoff * rule.cutoff;
         #[cfg(target_arch = "x86_64")]
         let lanes = !self.scalar && wide::supported(n);
         loop {
@@ -294,45 +298,19 @@ impl NeighbourList {
                 .zip(self.count.par_iter_mut())
                 .enumerate()
                 .map(|(i, (row, count))| {
-                    let mut k = 0usize;
                     #[cfg(target_arch = "x86_64")]
-                    if lanes {
+                    let k = if lanes {
                         // SAFETY: `lanes` is set only where the CPU has
                         // AVX-512F/VL and indices fit 32-bit gathers; the
                         // topology is consistent with `rings`.
-                        k = unsafe {
-                            wide::fill_row(grid, i, pos, bead_cell, rings, domain, rule, row)
-                        };
-                        *count = k.min(stride) as u32;
-                        return if k > stride { k } else { 0 };
-                    }
-                    let ci = bead_cell[i];
-                    let xi = pos[i];
-                    let mut over = false;
-                    grid.for_each_candidate(i, |j| {
-                        if j == i {
-                            return;
-                        }
-                        if bead_cell[j] == ci {
-                            if !rule.same_ring {
-                                return;
-                            }
-                            let r = &rings[ci as usize];
-                            if ring_distance(i, j, (r.end - r.start) as usize) <= 2 {
-                                return;
-                            }
-                        }
-                        if domain.delta(xi, pos[j]).length_squared() < c2 {
-                            if k < stride {
-                                row[k] = j as u32;
-                            } else {
-                                over = true;
-                            }
-                            k += 1;
-                        }
-                    });
+                        unsafe { wide::fill_row(grid, i, pos, bead_cell, rings, domain, rule, row) }
+                    } else {
+                        fill_row(grid, i, pos, bead_cell, rings, domain, rule, row)
+                    };
+                    #[cfg(not(target_arch = "x86_64"))]
+                    let k = fill_row(grid, i, pos, bead_cell, rings, domain, rule, row);
                     *count = k.min(stride) as u32;
-                    if over { k } else { 0 }
+                    if k > stride { k } else { 0 }
                 })
                 .max()
                 .unwrap_or(0);
@@ -346,13 +324,56 @@ impl NeighbourList {
     }
 }
 
+/// Fills bead `i`'s row with its partners in `rule` (as many as fit) and
+/// returns how many there are: the candidates of the grid in its order,
+/// less `i` itself and the pairs of one ring that `rule` drops, within the
+/// list radius.
+#[allow(clippy::too_many_arguments)]
+fn fill_row(
+    grid: &CellGrid,
+    i: usize,
+    pos: &[DVec2],
+    bead_cell: &[u32],
+    rings: &[Range<u32>],
+    domain: &Domain,
+    rule: PairRule,
+    row: &mut [u32],
+) -> usize {
+    let c2 = rule.cutoff * rule.cutoff;
+    let ci = bead_cell[i];
+    let xi = pos[i];
+    let mut k = 0usize;
+    grid.for_each_candidate(i, |j| {
+        if j == i {
+            return;
+        }
+        if bead_cell[j] == ci {
+            if !rule.same_ring {
+                return;
+            }
+            let r = &rings[ci as usize];
+            if ring_distance(i, j, (r.end - r.start) as usize) <= 2 {
+                return;
+            }
+        }
+        if domain.delta(xi, pos[j]).length_squared() < c2 {
+            if k < row.len() {
+                row[k] = j as u32;
+            }
+            k += 1;
+        }
+    });
+    k
+}
+
 /// Row filling sixteen candidates at a time with AVX-512: the candidates of
 /// each bin are contiguous in the grid's bead array, tested in lanes, and
 /// the kept ones stored in candidate order by a compress, so each row is
 /// the one the bead-by-bead loop writes (`tests::lanes_fill_the_same_rows`).
 #[cfg(target_arch = "x86_64")]
 mod wide {
-    use super::{CellGrid, PairRule, stencil};
+    use super::{CellGrid, PairRule};
+    use crate::avx512::{gather_xy, min_image};
     use crate::model::Domain;
     use glam::DVec2;
     use std::arch::x86_64::*;
@@ -361,13 +382,10 @@ mod wide {
     /// Whether the CPU has AVX-512F/VL and `beads` fit 32-bit gather
     /// indices.
     pub(super) fn supported(beads: usize) -> bool {
-        beads < (i32::MAX as usize) / 2
-            && std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512vl")
+        beads < (i32::MAX as usize) / 2 && crate::avx512::available()
     }
 
-    /// Fills bead `i`'s row (as many pairs as fit) and returns the number of
-    /// pairs found.
+    /// [`super::fill_row`], sixteen candidates at a time.
     ///
     /// # Safety
     /// The CPU must have AVX-512F/VL and `pos.len()` fit ([`supported`]);
@@ -385,127 +403,78 @@ mod wide {
         row: &mut [u32],
     ) -> usize {
         let ring = &rings[bead_cell[i] as usize];
-        let (ring_start, ring_len) = (_mm512_set1_epi32(ring.start as i32), ring.end - ring.start);
-        let ring_lenv = _mm512_set1_epi32(ring_len as i32);
+        let ring_start = _mm512_set1_epi32(ring.start as i32);
+        let ring_len = _mm512_set1_epi32((ring.end - ring.start) as i32);
         let iv = _mm512_set1_epi32(i as i32);
         let xi = pos[i];
         let (xiv, yiv) = (_mm512_set1_pd(xi.x), _mm512_set1_pd(xi.y));
         let c2 = _mm512_set1_pd(rule.cutoff * rule.cutoff);
-        let periodic = domain.periodic();
-        let (half_x, half_y) = (
-            _mm512_set1_pd(0.5 * domain.size.x),
-            _mm512_set1_pd(0.5 * domain.size.y),
-        );
         let flat = pos.as_ptr() as *const f64;
-        let b = grid.bin_of[i] as usize;
-        let (bx, by) = ((b % grid.nx) as i64, (b / grid.nx) as i64);
-        let xs = stencil(bx, grid.nx as i64, grid.periodic);
-        let ys = stencil(by, grid.ny as i64, grid.periodic);
         let mut k = 0usize;
-        for &y in ys.iter().flatten() {
-            for &x in xs.iter().flatten() {
-                let bin = (y * grid.nx as i64 + x) as usize;
-                let (s, e) = (grid.start[bin] as usize, grid.start[bin + 1] as usize);
-                let mut c = s;
-                while c < e {
-                    let m = (e - c).min(16);
-                    let valid: __mmask16 = if m == 16 { 0xffff } else { (1u16 << m) - 1 };
-                    // SAFETY: lanes below `m` are in bounds of `grid.beads`;
-                    // masked-off lanes are not read. Every candidate is a
-                    // bead index, so `2j` and `2j + 1` are in bounds of the
-                    // flat positions.
-                    let j = unsafe {
-                        _mm512_maskz_loadu_epi32(valid, grid.beads.as_ptr().add(c) as *const i32)
-                    };
-                    let mut keep = valid & _mm512_cmpneq_epi32_mask(j, iv);
-                    let in_ring =
-                        _mm512_cmplt_epu32_mask(_mm512_sub_epi32(j, ring_start), ring_lenv);
-                    let excluded = if rule.same_ring {
-                        let diff = _mm512_abs_epi32(_mm512_sub_epi32(j, iv));
-                        let rd = _mm512_min_epu32(diff, _mm512_sub_epi32(ring_lenv, diff));
-                        in_ring & _mm512_cmple_epu32_mask(rd, _mm512_set1_epi32(2))
-                    } else {
-                        in_ring
-                    };
-                    keep &= !excluded;
-                    // Distances, eight lanes at a time.
-                    let mut near: __mmask16 = 0;
-                    for half in 0..2 {
-                        let lanes = (keep >> (8 * half)) as __mmask8;
-                        if lanes == 0 {
-                            continue;
-                        }
-                        let jh = if half == 0 {
-                            _mm512_castsi512_si256(j)
-                        } else {
-                            _mm512_extracti64x4_epi64::<1>(j)
-                        };
-                        let j2 = _mm256_slli_epi32::<1>(jh);
-                        let z = _mm512_setzero_pd();
-                        // SAFETY: as above.
-                        let (xj, yj) = unsafe {
-                            (
-                                _mm512_mask_i32gather_pd::<8>(z, lanes, j2, flat),
-                                _mm512_mask_i32gather_pd::<8>(z, lanes, j2, flat.add(1)),
-                            )
-                        };
-                        let mut dx = _mm512_sub_pd(xiv, xj);
-                        let mut dy = _mm512_sub_pd(yiv, yj);
-                        if periodic {
-                            let far = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(_mm512_abs_pd(dx), half_x)
-                                | _mm512_cmp_pd_mask::<_CMP_GT_OQ>(_mm512_abs_pd(dy), half_y);
-                            if far & lanes != 0 {
-                                // Minimum image as `Domain::delta`, lane by lane.
-                                let (mut ax, mut ay) = ([0.0f64; 8], [0.0f64; 8]);
-                                // SAFETY: the arrays hold 8 values.
-                                unsafe {
-                                    _mm512_storeu_pd(ax.as_mut_ptr(), dx);
-                                    _mm512_storeu_pd(ay.as_mut_ptr(), dy);
-                                }
-                                for l in 0..8 {
-                                    let d = domain.delta(DVec2::new(ax[l], ay[l]), DVec2::ZERO);
-                                    (ax[l], ay[l]) = (d.x, d.y);
-                                }
-                                // SAFETY: as above.
-                                unsafe {
-                                    dx = _mm512_loadu_pd(ax.as_ptr());
-                                    dy = _mm512_loadu_pd(ay.as_ptr());
-                                }
-                            }
-                        }
-                        let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
-                        let n8 = lanes & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, c2);
-                        near |= (n8 as __mmask16) << (8 * half);
+        grid.for_each_bin(i, |bin| {
+            for chunk in bin.chunks(16) {
+                let m = chunk.len();
+                let valid: __mmask16 = if m == 16 { 0xffff } else { (1u16 << m) - 1 };
+                // SAFETY: lanes below `m` are in bounds of `chunk`; masked-off
+                // lanes are not read.
+                let j = unsafe { _mm512_maskz_loadu_epi32(valid, chunk.as_ptr() as *const i32) };
+                let mut keep = valid & _mm512_cmpneq_epi32_mask(j, iv);
+                let in_ring = _mm512_cmplt_epu32_mask(_mm512_sub_epi32(j, ring_start), ring_len);
+                let excluded = if rule.same_ring {
+                    let diff = _mm512_abs_epi32(_mm512_sub_epi32(j, iv));
+                    let rd = _mm512_min_epu32(diff, _mm512_sub_epi32(ring_len, diff));
+                    in_ring & _mm512_cmple_epu32_mask(rd, _mm512_set1_epi32(2))
+                } else {
+                    in_ring
+                };
+                keep &= !excluded;
+                // Distances, eight lanes at a time.
+                let mut near: __mmask16 = 0;
+                for half in 0..2 {
+                    let lanes = (keep >> (8 * half)) as __mmask8;
+                    if lanes == 0 {
+                        continue;
                     }
-                    let found = near.count_ones() as usize;
-                    if k + found <= row.len() {
-                        // SAFETY: `found` values from `k` fit in the row.
-                        unsafe {
-                            _mm512_mask_compressstoreu_epi32(
-                                row.as_mut_ptr().add(k) as *mut i32,
-                                near,
-                                j,
-                            )
-                        };
+                    let jh = if half == 0 {
+                        _mm512_castsi512_si256(j)
                     } else {
-                        let mut js = [0u32; 16];
-                        // SAFETY: the array holds 16 values.
-                        unsafe { _mm512_storeu_si512(js.as_mut_ptr() as *mut __m512i, j) };
-                        let mut q = k;
-                        for (l, &jl) in js.iter().enumerate() {
-                            if near & (1 << l) != 0 {
-                                if q < row.len() {
-                                    row[q] = jl;
-                                }
-                                q += 1;
-                            }
-                        }
-                    }
-                    k += found;
-                    c += m;
+                        _mm512_extracti64x4_epi64::<1>(j)
+                    };
+                    // SAFETY: every candidate is a bead index of `pos`.
+                    let (xj, yj) = unsafe { gather_xy(flat, lanes, jh) };
+                    let (dx, dy) = min_image(
+                        domain,
+                        lanes,
+                        _mm512_sub_pd(xiv, xj),
+                        _mm512_sub_pd(yiv, yj),
+                    );
+                    let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
+                    let n8 = lanes & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, c2);
+                    near |= (n8 as __mmask16) << (8 * half);
                 }
+                let found = near.count_ones() as usize;
+                if k + found <= row.len() {
+                    // SAFETY: `found` values from `k` fit in the row.
+                    unsafe {
+                        _mm512_mask_compressstoreu_epi32(
+                            row.as_mut_ptr().add(k) as *mut i32,
+                            near,
+                            j,
+                        )
+                    };
+                } else {
+                    // The row overflows: keep what fits, count the rest.
+                    let mut js = [0u32; 16];
+                    // SAFETY: the array holds 16 values.
+                    unsafe { _mm512_storeu_si512(js.as_mut_ptr() as *mut __m512i, j) };
+                    let kept = (0..16).filter(|l| near & (1 << l) != 0).map(|l| js[l]);
+                    for (q, jl) in (k..row.len()).zip(kept) {
+                        row[q] = jl;
+                    }
+                }
+                k += found;
             }
-        }
+        });
         k
     }
 }

@@ -14,7 +14,8 @@
 //! in the sum.
 
 use super::{bending, bonds, noise, walls};
-use crate::model::Model;
+use crate::avx512::{gather_xy, min_image};
+use crate::model::{Domain, Model};
 use glam::DVec2;
 use std::arch::x86_64::*;
 
@@ -51,22 +52,16 @@ pub(super) struct Eight<'a> {
     pub drag: f64,
     pub rr2: f64,
     pub rc2: f64,
-    pub periodic: bool,
-    pub size: [f64; 2],
+    /// The domain: minimum image, walls.
+    pub domain: &'a Domain,
     pub pressure_on: bool,
     pub friction_on: bool,
     /// Bond damping `c` and bending `κ` (0 = off).
     pub bond_damping: f64,
     pub bending: f64,
-    pub walls: Option<Walls>,
+    /// Whether the domain's walls push.
+    pub walls: bool,
     pub noise: Option<Noise<'a>>,
-}
-
-/// The walls' parameters.
-pub(super) struct Walls {
-    pub size: DVec2,
-    pub stiffness: f64,
-    pub range: f64,
 }
 
 /// The noise's key and amplitude.
@@ -84,8 +79,7 @@ pub(super) fn supported(model: &Model, beads: usize, stride: usize) -> bool {
         && model.types.len() <= u16::MAX as usize
         && model.adhesion.len() == model.types.len().pow(2)
         && model.friction.len() == model.types.len().pow(2)
-        && std::arch::is_x86_feature_detected!("avx512f")
-        && std::arch::is_x86_feature_detected!("avx512vl")
+        && crate::avx512::available()
 }
 
 /// Splits `[x0, y0, …, x7, y7]` (two registers) into x and y.
@@ -112,22 +106,6 @@ fn join(x: __m512d, y: __m512d) -> (__m512d, __m512d) {
     )
 }
 
-/// `x` and `y` of the beads `idx` (masked lanes keep zero).
-#[inline]
-#[target_feature(enable = "avx512f")]
-unsafe fn gather_xy(v: &[f64], mask: __mmask8, idx: __m256i) -> (__m512d, __m512d) {
-    let i2 = _mm256_slli_epi32::<1>(idx);
-    let z = _mm512_setzero_pd();
-    // SAFETY (caller): every unmasked index is a bead index, so `2 i` and
-    // `2 i + 1` are in bounds of `v`.
-    unsafe {
-        (
-            _mm512_mask_i32gather_pd::<8>(z, mask, i2, v.as_ptr()),
-            _mm512_mask_i32gather_pd::<8>(z, mask, i2, v.as_ptr().add(1)),
-        )
-    }
-}
-
 /// `x` and `y` of the beads `idx` (each bead's `prev` or `next`), where most
 /// are the bead `shift` places along the arrays: one contiguous load, and a
 /// gather for the lanes at ring ends only.
@@ -146,7 +124,7 @@ unsafe fn neighbours_along(
     let first = i0 as isize + shift;
     if first < 0 || (first as usize + 8) * 2 > v.len() {
         // SAFETY: by the caller's contract.
-        return unsafe { gather_xy(v, 0xff, idx) };
+        return unsafe { gather_xy(v.as_ptr(), 0xff, idx) };
     }
     let along = _mm256_add_epi32(beads, _mm256_set1_epi32(shift as i32));
     let odd = _mm256_cmpneq_epi32_mask(idx, along);
@@ -375,10 +353,6 @@ pub(super) unsafe fn eight(
         let mut counts = [0u32; 8];
         _mm256_storeu_si256(counts.as_mut_ptr() as *mut __m256i, count);
         let longest = counts.iter().copied().max().unwrap_or(0);
-        let (half_x, half_y) = (
-            _mm512_set1_pd(0.5 * e.size[0]),
-            _mm512_set1_pd(0.5 * e.size[1]),
-        );
         let (rr2, rc2) = (_mm512_set1_pd(e.rr2), _mm512_set1_pd(e.rc2));
         let (k_r, r_r) = (
             _mm512_set1_pd(e.repulsion_stiffness),
@@ -401,29 +375,13 @@ pub(super) unsafe fn eight(
                 _mm256_add_epi32(row, tv),
                 e.list.as_ptr() as *const i32,
             );
-            let (xj, yj) = gather_xy(e.pos, valid, j);
-            let mut dx = _mm512_sub_pd(xi, xj);
-            let mut dy = _mm512_sub_pd(yi, yj);
-            if e.periodic {
-                let far = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(_mm512_abs_pd(dx), half_x)
-                    | _mm512_cmp_pd_mask::<_CMP_GT_OQ>(_mm512_abs_pd(dy), half_y);
-                if far & valid != 0 {
-                    // Minimum image as `Domain::delta`, lane by lane.
-                    let (mut ax, mut ay) = ([0.0f64; 8], [0.0f64; 8]);
-                    _mm512_storeu_pd(ax.as_mut_ptr(), dx);
-                    _mm512_storeu_pd(ay.as_mut_ptr(), dy);
-                    for l in 0..8 {
-                        if ax[l].abs() > 0.5 * e.size[0] {
-                            ax[l] -= e.size[0] * (ax[l] / e.size[0]).round();
-                        }
-                        if ay[l].abs() > 0.5 * e.size[1] {
-                            ay[l] -= e.size[1] * (ay[l] / e.size[1]).round();
-                        }
-                    }
-                    dx = _mm512_loadu_pd(ax.as_ptr());
-                    dy = _mm512_loadu_pd(ay.as_ptr());
-                }
-            }
+            let (xj, yj) = gather_xy(e.pos.as_ptr(), valid, j);
+            let (dx, dy) = min_image(
+                e.domain,
+                valid,
+                _mm512_sub_pd(xi, xj),
+                _mm512_sub_pd(yi, yj),
+            );
             let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
             let same = valid & _mm256_cmplt_epu32_mask(_mm256_sub_epi32(j, ring_start), ring_len);
             let cut = _mm512_mask_blend_pd(same, rc2, rr2);
@@ -464,7 +422,7 @@ pub(super) unsafe fn eight(
                 let mu = table(e.friction, small.map(|t| t.1), other, law);
                 let rub = other & _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(mu, zero);
                 if rub != 0 {
-                    let (vxj, vyj) = gather_xy(e.vel, rub, j);
+                    let (vxj, vyj) = gather_xy(e.vel.as_ptr(), rub, j);
                     let (ux, uy) = (_mm512_sub_pd(vxi, vxj), _mm512_sub_pd(vyi, vyj));
                     let dot = _mm512_add_pd(_mm512_mul_pd(ux, tx), _mm512_mul_pd(uy, ty));
                     let c = _mm512_mul_pd(neg(mu), dot);
@@ -475,9 +433,10 @@ pub(super) unsafe fn eight(
         }
         fx = _mm512_add_pd(fx, fcx);
         fy = _mm512_add_pd(fy, fcy);
-        if let Some(w) = &e.walls {
+        if e.walls {
+            let d = e.domain;
             (fx, fy) = per_lane(fx, fy, |l, f| {
-                f + walls::force(at(e.pos, i0 + l), w.size, w.stiffness, w.range)
+                f + walls::force(at(e.pos, i0 + l), d.size, d.wall_stiffness, d.wall_range)
             });
         }
         if let Some(n) = &e.noise {
