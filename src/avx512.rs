@@ -7,12 +7,13 @@ use crate::model::Domain;
 use glam::DVec2;
 use std::arch::x86_64::*;
 
-/// Whether the CPU has AVX-512F and AVX-512VL (checked once by the standard
-/// library, then a load).
+/// Whether the CPU has AVX-512F, AVX-512VL and BMI2 (checked once by the
+/// standard library, then a load).
 #[inline]
 pub fn available() -> bool {
     std::arch::is_x86_feature_detected!("avx512f")
         && std::arch::is_x86_feature_detected!("avx512vl")
+        && std::arch::is_x86_feature_detected!("bmi2")
 }
 
 /// `x` and `y` of the beads `idx` from a flat `[x0, y0, x1, y1, …]` array

@@ -89,8 +89,9 @@ impl CellGrid {
         iy * self.nx + ix
     }
 
-    /// Calls `f(beads)` with the beads of each bin around bead `i`'s bin
-    /// (each bin once, in a fixed order; a bin's beads in index order).
+    /// Calls `f(beads)` with the beads of the bins around bead `i`'s bin
+    /// (each bin once, in a fixed order; a bin's beads in index order),
+    /// bins adjacent in storage joined into one slice.
     #[inline]
     pub fn for_each_bin(&self, i: usize, mut f: impl FnMut(&[u32])) {
         let b = self.bin_of[i] as usize;
@@ -100,10 +101,23 @@ impl CellGrid {
         // stencil would visit a bin twice: visit each distinct bin once.
         let xs = stencil(bx, nx, self.periodic);
         let ys = stencil(by, ny, self.periodic);
+        // Bins next to each other along x are contiguous in `beads`: they
+        // are passed as one slice (the same beads in the same order).
         for &y in ys.iter().flatten() {
+            let mut run: Option<(usize, usize)> = None;
             for &x in xs.iter().flatten() {
                 let bin = (y * nx + x) as usize;
-                f(&self.beads[self.start[bin] as usize..self.start[bin + 1] as usize]);
+                run = match run {
+                    Some((first, last)) if bin == last + 1 => Some((first, bin)),
+                    Some((first, last)) => {
+                        f(&self.beads[self.start[first] as usize..self.start[last + 1] as usize]);
+                        Some((bin, bin))
+                    }
+                    None => Some((bin, bin)),
+                };
+            }
+            if let Some((first, last)) = run {
+                f(&self.beads[self.start[first] as usize..self.start[last + 1] as usize]);
             }
         }
     }
@@ -411,70 +425,84 @@ mod wide {
         let c2 = _mm512_set1_pd(rule.cutoff * rule.cutoff);
         let flat = pos.as_ptr() as *const f64;
         let mut k = 0usize;
-        grid.for_each_bin(i, |bin| {
-            for chunk in bin.chunks(16) {
-                let m = chunk.len();
-                let valid: __mmask16 = if m == 16 { 0xffff } else { (1u16 << m) - 1 };
-                // SAFETY: lanes below `m` are in bounds of `chunk`; masked-off
-                // lanes are not read.
-                let j = unsafe { _mm512_maskz_loadu_epi32(valid, chunk.as_ptr() as *const i32) };
-                let mut keep = valid & _mm512_cmpneq_epi32_mask(j, iv);
-                let in_ring = _mm512_cmplt_epu32_mask(_mm512_sub_epi32(j, ring_start), ring_len);
-                let excluded = if rule.same_ring {
-                    let diff = _mm512_abs_epi32(_mm512_sub_epi32(j, iv));
-                    let rd = _mm512_min_epu32(diff, _mm512_sub_epi32(ring_len, diff));
-                    in_ring & _mm512_cmple_epu32_mask(rd, _mm512_set1_epi32(2))
+        // Tests the candidates `j` in the lanes of `valid` (in lane order)
+        // and appends the kept ones to the row.
+        let mut test = |j: __m512i, valid: __mmask16| {
+            let mut keep = valid & _mm512_cmpneq_epi32_mask(j, iv);
+            let in_ring = _mm512_cmplt_epu32_mask(_mm512_sub_epi32(j, ring_start), ring_len);
+            let excluded = if rule.same_ring {
+                let diff = _mm512_abs_epi32(_mm512_sub_epi32(j, iv));
+                let rd = _mm512_min_epu32(diff, _mm512_sub_epi32(ring_len, diff));
+                in_ring & _mm512_cmple_epu32_mask(rd, _mm512_set1_epi32(2))
+            } else {
+                in_ring
+            };
+            keep &= !excluded;
+            // Distances, eight lanes at a time.
+            let mut near: __mmask16 = 0;
+            for half in 0..2 {
+                let lanes = (keep >> (8 * half)) as __mmask8;
+                if lanes == 0 {
+                    continue;
+                }
+                let jh = if half == 0 {
+                    _mm512_castsi512_si256(j)
                 } else {
-                    in_ring
+                    _mm512_extracti64x4_epi64::<1>(j)
                 };
-                keep &= !excluded;
-                // Distances, eight lanes at a time.
-                let mut near: __mmask16 = 0;
-                for half in 0..2 {
-                    let lanes = (keep >> (8 * half)) as __mmask8;
-                    if lanes == 0 {
-                        continue;
-                    }
-                    let jh = if half == 0 {
-                        _mm512_castsi512_si256(j)
-                    } else {
-                        _mm512_extracti64x4_epi64::<1>(j)
-                    };
-                    // SAFETY: every candidate is a bead index of `pos`.
-                    let (xj, yj) = unsafe { gather_xy(flat, lanes, jh) };
-                    let (dx, dy) = min_image(
-                        domain,
-                        lanes,
-                        _mm512_sub_pd(xiv, xj),
-                        _mm512_sub_pd(yiv, yj),
-                    );
-                    let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
-                    let n8 = lanes & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, c2);
-                    near |= (n8 as __mmask16) << (8 * half);
+                // SAFETY: every candidate is a bead index of `pos`.
+                let (xj, yj) = unsafe { gather_xy(flat, lanes, jh) };
+                let (dx, dy) = min_image(
+                    domain,
+                    lanes,
+                    _mm512_sub_pd(xiv, xj),
+                    _mm512_sub_pd(yiv, yj),
+                );
+                let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
+                let n8 = lanes & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, c2);
+                near |= (n8 as __mmask16) << (8 * half);
+            }
+            let found = near.count_ones() as usize;
+            if k + found <= row.len() {
+                // SAFETY: `found` values from `k` fit in the row.
+                unsafe {
+                    _mm512_mask_compressstoreu_epi32(row.as_mut_ptr().add(k) as *mut i32, near, j)
+                };
+            } else {
+                // The row overflows: keep what fits, count the rest.
+                let mut js = [0u32; 16];
+                // SAFETY: the array holds 16 values.
+                unsafe { _mm512_storeu_si512(js.as_mut_ptr() as *mut __m512i, j) };
+                let kept = (0..16).filter(|l| near & (1 << l) != 0).map(|l| js[l]);
+                for (q, jl) in (k..row.len()).zip(kept) {
+                    row[q] = jl;
                 }
-                let found = near.count_ones() as usize;
-                if k + found <= row.len() {
-                    // SAFETY: `found` values from `k` fit in the row.
-                    unsafe {
-                        _mm512_mask_compressstoreu_epi32(
-                            row.as_mut_ptr().add(k) as *mut i32,
-                            near,
-                            j,
-                        )
-                    };
-                } else {
-                    // The row overflows: keep what fits, count the rest.
-                    let mut js = [0u32; 16];
-                    // SAFETY: the array holds 16 values.
-                    unsafe { _mm512_storeu_si512(js.as_mut_ptr() as *mut __m512i, j) };
-                    let kept = (0..16).filter(|l| near & (1 << l) != 0).map(|l| js[l]);
-                    for (q, jl) in (k..row.len()).zip(kept) {
-                        row[q] = jl;
-                    }
+            }
+            k += found;
+        };
+        // The candidates of all the bins, in their order, sixteen to a
+        // register (a bin's beads are expanded into the lanes after those
+        // already there): a bead has ~1–3 candidates per bin, so a register
+        // per bin would leave most lanes idle.
+        let mut j = _mm512_setzero_si512();
+        let mut filled = 0usize;
+        grid.for_each_bin(i, |bin| {
+            let mut rest = bin;
+            while !rest.is_empty() {
+                let take = rest.len().min(16 - filled);
+                let lanes = (((1u32 << take) - 1) << filled) as __mmask16;
+                // SAFETY: the expand reads `take` contiguous values of `rest`.
+                j = unsafe { _mm512_mask_expandloadu_epi32(j, lanes, rest.as_ptr() as *const i32) };
+                (filled, rest) = (filled + take, &rest[take..]);
+                if filled == 16 {
+                    test(j, 0xffff);
+                    filled = 0;
                 }
-                k += found;
             }
         });
+        if filled > 0 {
+            test(j, ((1u32 << filled) - 1) as __mmask16);
+        }
         k
     }
 }
