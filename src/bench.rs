@@ -121,6 +121,26 @@ pub struct Timing {
     pub bead_steps_per_second: f64,
 }
 
+/// The confluent tissue of about `beads` beads ([`confluent_tissue`], seed 1)
+/// with `terms`, timed over `steps` steps after [`warmup_for`]`(steps)`
+/// untimed ones; the simulation is returned as it ends.
+pub fn time_confluent(
+    base: &Scenario,
+    beads: usize,
+    steps: u64,
+    terms: crate::forces::Terms,
+) -> Result<(Simulation, Timing), String> {
+    let mut sim = confluent_tissue(base, beads, 1);
+    sim.set_terms(terms);
+    let timing = time_steps(&mut sim, steps, warmup_for(steps))?;
+    Ok((sim, timing))
+}
+
+/// Untimed steps before timing `steps` of them: a tenth, at least 5.
+pub fn warmup_for(steps: u64) -> u64 {
+    (steps / 10).max(5)
+}
+
 /// Times `steps` steps (after `warmup` untimed ones).
 pub fn time_steps(sim: &mut Simulation, steps: u64, warmup: u64) -> Result<Timing, String> {
     for _ in 0..warmup {

@@ -607,16 +607,13 @@ fn bench_growing(
     threads: usize,
     terms: cedem::forces::Terms,
 ) -> Result<String, String> {
-    use cedem::bench::{confluent_tissue, growing_tissue, time_growth, time_steps};
+    use cedem::bench::{growing_tissue, time_confluent, time_growth, time_steps};
     let pool = runner::pool(threads)?;
     pool.install(|| {
         let mut sim = growing_tissue(base, beads, 1)?;
         sim.set_terms(terms);
         let growth = time_growth(&mut sim, steps)?;
-        let mut fixed = confluent_tissue(base, growth.beads[1], 1);
-        fixed.set_terms(terms);
-        let warm = (steps / 10).max(5);
-        let stat = time_steps(&mut fixed, steps, warm)?;
+        let (fixed, stat) = time_confluent(base, growth.beads[1], steps, terms)?;
         // The grown tissue itself with division off: the same contacts and
         // motion, without the division checks, new rings and re-sorts.
         sim.steps_per_division = u64::MAX;
@@ -649,15 +646,12 @@ fn bench(
     threads: usize,
     terms: cedem::forces::Terms,
 ) -> Result<String, String> {
-    use cedem::bench::{confluent_tissue, list_occupancy, peak_rss_bytes, time_steps};
+    use cedem::bench::{list_occupancy, peak_rss_bytes, time_confluent, time_steps, warmup_for};
     let pool = runner::pool(threads)?;
     pool.install(|| {
-        let mut sim = confluent_tissue(base, beads, 1);
-        sim.set_terms(terms);
-        let warm = (steps / 10).max(5);
-        let full = time_steps(&mut sim, steps, warm)?;
+        let (mut sim, full) = time_confluent(base, beads, steps, terms)?;
         sim.set_terms(terms.without_friction_pressure());
-        let bare = time_steps(&mut sim, steps, warm)?;
+        let bare = time_steps(&mut sim, steps, warmup_for(steps))?;
         let (entries, in_range) = list_occupancy(&sim);
         let line = serde_json::json!({
             "beads": sim.tissue.n_beads(),

@@ -300,29 +300,25 @@ impl NeighbourList {
         self.reference.clear();
         self.reference.extend_from_slice(pos);
         self.count.resize(n, 0);
-        #[cfg(target_arch = "x86_64")]
-        let lanes = !self.scalar && wide::supported(n);
+        let fill = RowFill {
+            grid: &self.grid,
+            pos,
+            bead_cell,
+            rings,
+            domain,
+            rule,
+            lanes: !self.scalar && RowFill::lanes_available(n),
+        };
         loop {
             self.list.resize(n * self.stride, 0);
             let stride = self.stride;
-            let grid = &self.grid;
             let overflow = self
                 .list
                 .par_chunks_mut(stride)
                 .zip(self.count.par_iter_mut())
                 .enumerate()
                 .map(|(i, (row, count))| {
-                    #[cfg(target_arch = "x86_64")]
-                    let k = if lanes {
-                        // SAFETY: `lanes` is set only where the CPU has
-                        // AVX-512F/VL and indices fit 32-bit gathers; the
-                        // topology is consistent with `rings`.
-                        unsafe { wide::fill_row(grid, i, pos, bead_cell, rings, domain, rule, row) }
-                    } else {
-                        fill_row(grid, i, pos, bead_cell, rings, domain, rule, row)
-                    };
-                    #[cfg(not(target_arch = "x86_64"))]
-                    let k = fill_row(grid, i, pos, bead_cell, rings, domain, rule, row);
+                    let k = fill.row(i, row);
                     *count = k.min(stride) as u32;
                     if k > stride { k } else { 0 }
                 })
@@ -338,84 +334,117 @@ impl NeighbourList {
     }
 }
 
-/// Fills bead `i`'s row with its partners in `rule` (as many as fit) and
-/// returns how many there are: the candidates of the grid in its order,
-/// less `i` itself and the pairs of one ring that `rule` drops, within the
-/// list radius.
-#[allow(clippy::too_many_arguments)]
-fn fill_row(
-    grid: &CellGrid,
-    i: usize,
-    pos: &[DVec2],
-    bead_cell: &[u32],
-    rings: &[Range<u32>],
-    domain: &Domain,
+/// What filling a row reads: the grid built on `pos`, the topology, the
+/// domain and the pair rule; and whether the AVX-512 fill may be used.
+struct RowFill<'a> {
+    grid: &'a CellGrid,
+    pos: &'a [DVec2],
+    bead_cell: &'a [u32],
+    rings: &'a [Range<u32>],
+    domain: &'a Domain,
     rule: PairRule,
-    row: &mut [u32],
-) -> usize {
-    let c2 = rule.cutoff * rule.cutoff;
-    let ci = bead_cell[i];
-    let xi = pos[i];
-    let mut k = 0usize;
-    grid.for_each_candidate(i, |j| {
-        if j == i {
-            return;
+    lanes: bool,
+}
+
+impl RowFill<'_> {
+    /// Whether the CPU has AVX-512F/VL and `beads` fit 32-bit gather
+    /// indices.
+    fn lanes_available(beads: usize) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            beads < (i32::MAX as usize) / 2 && crate::avx512::available()
         }
-        if bead_cell[j] == ci {
-            if !rule.same_ring {
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = beads;
+            false
+        }
+    }
+
+    /// Fills bead `i`'s row (as many as fit) and returns how many partners
+    /// it has: sixteen candidates at a time where `lanes`, else bead by
+    /// bead, the same rows either way.
+    fn row(&self, i: usize, row: &mut [u32]) -> usize {
+        #[cfg(target_arch = "x86_64")]
+        if self.lanes {
+            // SAFETY: `lanes` is set only where the CPU has AVX-512F/VL and
+            // indices fit 32-bit gathers; the topology is consistent with
+            // `rings` and the grid is built on `pos`.
+            return unsafe { wide::fill_row(self, i, row) };
+        }
+        self.scalar_row(i, row)
+    }
+
+    /// Fills bead `i`'s row with its partners in `rule` (as many as fit)
+    /// and returns how many there are: the candidates of the grid in its
+    /// order, less `i` itself and the pairs of one ring that `rule` drops,
+    /// within the list radius.
+    fn scalar_row(&self, i: usize, row: &mut [u32]) -> usize {
+        let RowFill {
+            grid,
+            pos,
+            bead_cell,
+            rings,
+            domain,
+            rule,
+            ..
+        } = *self;
+        let c2 = rule.cutoff * rule.cutoff;
+        let ci = bead_cell[i];
+        let xi = pos[i];
+        let mut k = 0usize;
+        grid.for_each_candidate(i, |j| {
+            if j == i {
                 return;
             }
-            let r = &rings[ci as usize];
-            if ring_distance(i, j, (r.end - r.start) as usize) <= 2 {
-                return;
+            if bead_cell[j] == ci {
+                if !rule.same_ring {
+                    return;
+                }
+                let r = &rings[ci as usize];
+                if ring_distance(i, j, (r.end - r.start) as usize) <= 2 {
+                    return;
+                }
             }
-        }
-        if domain.delta(xi, pos[j]).length_squared() < c2 {
-            if k < row.len() {
-                row[k] = j as u32;
+            if domain.delta(xi, pos[j]).length_squared() < c2 {
+                if k < row.len() {
+                    row[k] = j as u32;
+                }
+                k += 1;
             }
-            k += 1;
-        }
-    });
-    k
+        });
+        k
+    }
 }
 
 /// Row filling sixteen candidates at a time with AVX-512: the candidates of
-/// each bin are contiguous in the grid's bead array, tested in lanes, and
-/// the kept ones stored in candidate order by a compress, so each row is
-/// the one the bead-by-bead loop writes (`tests::lanes_fill_the_same_rows`).
+/// all the bins, in their order, are packed into sixteen-lane registers,
+/// tested in lanes, and the kept ones stored in candidate order by a
+/// compress, so each row is the one the bead-by-bead fill writes
+/// (`tests::lanes_fill_the_same_rows`).
 #[cfg(target_arch = "x86_64")]
 mod wide {
-    use super::{CellGrid, PairRule};
+    use super::RowFill;
     use crate::avx512::{gather_xy, min_image};
-    use crate::model::Domain;
-    use glam::DVec2;
     use std::arch::x86_64::*;
-    use std::ops::Range;
 
-    /// Whether the CPU has AVX-512F/VL and `beads` fit 32-bit gather
-    /// indices.
-    pub(super) fn supported(beads: usize) -> bool {
-        beads < (i32::MAX as usize) / 2 && crate::avx512::available()
-    }
-
-    /// [`super::fill_row`], sixteen candidates at a time.
+    /// [`RowFill::scalar_row`], sixteen candidates at a time.
     ///
     /// # Safety
-    /// The CPU must have AVX-512F/VL and `pos.len()` fit ([`supported`]);
-    /// the grid must be built on `pos`; `bead_cell` and `rings` consistent.
+    /// The CPU must have AVX-512F/VL and the bead count fit
+    /// ([`RowFill::lanes_available`]); the grid must be built on `pos`;
+    /// `bead_cell` and `rings` consistent.
     #[target_feature(enable = "avx512f,avx512vl")]
-    #[allow(clippy::too_many_arguments)]
-    pub(super) unsafe fn fill_row(
-        grid: &CellGrid,
-        i: usize,
-        pos: &[DVec2],
-        bead_cell: &[u32],
-        rings: &[Range<u32>],
-        domain: &Domain,
-        rule: PairRule,
-        row: &mut [u32],
-    ) -> usize {
+    pub(super) unsafe fn fill_row(f: &RowFill, i: usize, row: &mut [u32]) -> usize {
+        let RowFill {
+            grid,
+            pos,
+            bead_cell,
+            rings,
+            domain,
+            rule,
+            ..
+        } = *f;
         let ring = &rings[bead_cell[i] as usize];
         let ring_start = _mm512_set1_epi32(ring.start as i32);
         let ring_len = _mm512_set1_epi32((ring.end - ring.start) as i32);
