@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# The machine facts docs/performance.md quotes: clock rate of one core, triad bandwidth.
+set -euo pipefail
+cd "$(dirname "$0")"
+d=$(mktemp -d)
+gcc -O1 clock.c -o "$d/clock" && "$d/clock"
+gcc -O2 -fopenmp triad.c -o "$d/triad" && "$d/triad"
