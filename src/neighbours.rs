@@ -185,6 +185,10 @@ pub struct NeighbourList {
     /// Fill rows bead by bead even where the CPU has AVX-512 (the same rows;
     /// for tests).
     scalar: bool,
+    /// The rows' pairs of different rings, each once (built with the rows
+    /// where the CPU has AVX-512, for the force loop that computes each
+    /// pair once).
+    half: HalfList,
 }
 
 /// Ring distance between beads `i` and `j` of a ring of `n` beads stored contiguously.
@@ -330,7 +334,154 @@ impl NeighbourList {
             // Room for a little growth, so that a denser tissue rarely rebuilds twice.
             self.stride = overflow + overflow / 4 + 2;
         }
+        let mut half = std::mem::take(&mut self.half);
+        half.build(self, bead_cell);
+        self.half = half;
         self.rebuilds += 1;
+    }
+
+    /// The rows' pairs of beads of different rings, each once, where they
+    /// were built (on CPUs with AVX-512, for `forces`' eight-lane loop).
+    pub fn half(&self) -> Option<&HalfList> {
+        self.half.built.then_some(&self.half)
+    }
+}
+
+/// The pairs of the rows that join beads of different rings, each once (a
+/// half list), and for every row entry, in row order, where its pair is.
+///
+/// Pair `p` is `(first[p], second[p])` with `first < second`; pairs come in
+/// order of `first`, then of `first`'s row. Bead `i`'s row entries are
+/// `entries[start[i] .. start[i + 1]]`, one per entry of [`NeighbourList::of`]
+/// in the same order: `p` where `i` is the pair's first bead, `p | PARTNER`
+/// where it is the second, and `j | SAME_RING` for a partner `j` of `i`'s own
+/// ring (those pairs are not in the half list). So a force loop can compute
+/// each pair once and still sum each bead's contacts in its row order.
+#[derive(Debug, Clone, Default)]
+pub struct HalfList {
+    first: Vec<u32>,
+    second: Vec<u32>,
+    /// First pair of each bead (`n + 1` entries; during the build).
+    pair_start: Vec<u32>,
+    start: Vec<u32>,
+    entries: Vec<u32>,
+    built: bool,
+}
+
+/// [`HalfList`] entry flag: the bead is its pair's second bead.
+pub const PARTNER: u32 = 1 << 30;
+/// [`HalfList`] entry flag: the entry is a bead of the same ring (its index
+/// in the low bits), not a pair.
+pub const SAME_RING: u32 = 1 << 31;
+/// [`HalfList`] entry: the pair or bead index bits.
+pub const ENTRY_INDEX: u32 = PARTNER - 1;
+
+/// A pointer into a buffer that parallel workers fill at disjoint indices.
+#[derive(Clone, Copy)]
+struct Disjoint(*mut u32);
+// SAFETY: only used where every index is written by exactly one worker
+// (`HalfList::build`).
+unsafe impl Send for Disjoint {}
+// SAFETY: as above.
+unsafe impl Sync for Disjoint {}
+
+impl Disjoint {
+    /// Writes `v` at index `k`.
+    ///
+    /// # Safety
+    /// `k` is within the buffer, and no other worker touches index `k`.
+    #[inline]
+    unsafe fn write(&self, k: usize, v: u32) {
+        // SAFETY: by the caller's contract.
+        unsafe { *self.0.add(k) = v };
+    }
+}
+
+impl HalfList {
+    /// The pairs: first and second beads.
+    pub fn pairs(&self) -> (&[u32], &[u32]) {
+        (&self.first, &self.second)
+    }
+
+    /// Bead `i`'s row entries (see the type's documentation).
+    #[inline]
+    pub fn entries(&self, i: usize) -> &[u32] {
+        &self.entries[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+
+    /// The raw entries: every bead's start (`n + 1` values) and the entries.
+    pub fn raw_entries(&self) -> (&[u32], &[u32]) {
+        (&self.start, &self.entries)
+    }
+
+    /// Builds the half list of `nl`'s rows (complete, so symmetric: `j` is
+    /// in `i`'s row exactly when `i` is in `j`'s), where the CPU has
+    /// AVX-512 and every index fits the entry bits; otherwise marks it
+    /// unbuilt.
+    fn build(&mut self, nl: &NeighbourList, bead_cell: &[u32]) {
+        let n = nl.count.len();
+        let entries: usize = nl.count.iter().map(|&c| c as usize).sum();
+        self.built = false;
+        if nl.scalar || !RowFill::lanes_available(n) || n.max(entries) >= ENTRY_INDEX as usize {
+            return;
+        }
+        let (list, count, stride) = (&nl.list, &nl.count, nl.stride);
+        let row = |i: usize| &list[i * stride..i * stride + count[i] as usize];
+        // Whether `j` in `i`'s row makes a pair with `i` first.
+        let leads = |i: usize, j: u32| j as usize > i && bead_cell[j as usize] != bead_cell[i];
+        self.pair_start.resize(n + 1, 0);
+        self.start.resize(n + 1, 0);
+        self.pair_start[1..]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, c)| *c = row(i).iter().filter(|&&j| leads(i, j)).count() as u32);
+        for (i, &c) in count.iter().enumerate() {
+            self.pair_start[i + 1] += self.pair_start[i];
+            self.start[i + 1] = self.start[i] + c;
+        }
+        let pairs = self.pair_start[n] as usize;
+        self.first.resize(pairs, 0);
+        self.second.resize(pairs, 0);
+        self.entries.resize(entries, 0);
+        let (first, second, out) = (
+            Disjoint(self.first.as_mut_ptr()),
+            Disjoint(self.second.as_mut_ptr()),
+            Disjoint(self.entries.as_mut_ptr()),
+        );
+        let (pair_start, start) = (&self.pair_start, &self.start);
+        let complete = (0..n).into_par_iter().with_min_len(256).all(|i| {
+            let mut p = pair_start[i] as usize;
+            let mut found_all = true;
+            for (e, &j) in (start[i] as usize..).zip(row(i)) {
+                let entry = if bead_cell[j as usize] == bead_cell[i] {
+                    j | SAME_RING
+                } else if j as usize > i {
+                    // SAFETY: bead `i` alone writes pairs
+                    // `pair_start[i] .. pair_start[i + 1]` and entries
+                    // `start[i] .. start[i + 1]`, all within the buffers.
+                    unsafe {
+                        first.write(p, i as u32);
+                        second.write(p, j);
+                    }
+                    p += 1;
+                    (p - 1) as u32
+                } else {
+                    // The pair `(j, i)`: `i`'s rank among the beads `j` leads.
+                    let ju = j as usize;
+                    let rank = row(ju)
+                        .iter()
+                        .filter(|&&k| leads(ju, k))
+                        .position(|&k| k as usize == i);
+                    found_all &= rank.is_some();
+                    (pair_start[ju] + rank.unwrap_or(0) as u32) | PARTNER
+                };
+                // SAFETY: as above.
+                unsafe { out.write(e, entry) };
+            }
+            found_all
+        });
+        debug_assert!(complete, "the rows are not symmetric");
+        self.built = complete;
     }
 }
 
@@ -587,6 +738,65 @@ mod tests {
                     assert_eq!(a.count, b.count);
                     assert_eq!(a.list, b.list);
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn the_half_list_holds_each_pair_of_different_rings_once() {
+        // Every row entry names its pair (or its same-ring partner), each
+        // pair is named by exactly its two beads, first < second, in order
+        // of the first bead and its row: a random periodic mixture (pairs
+        // across the boundary) and flattened rings (same-ring entries).
+        use crate::config::Scenario;
+        let mut mixture = crate::bench::growing_tissue(&Scenario::default(), 3000, 3).unwrap();
+        for _ in 0..200 {
+            mixture.step().unwrap();
+        }
+        let mut flat = crate::bench::confluent_tissue(&Scenario::default(), 3000, 4);
+        for p in &mut flat.tissue.pos {
+            p.y *= 0.3;
+        }
+        flat.set_terms(flat.terms);
+        if !crate::avx512::available() {
+            assert!(mixture.neighbours.half().is_none());
+            return;
+        }
+        for sim in [&mixture, &flat] {
+            let (nl, t) = (&sim.neighbours, &sim.tissue);
+            let h = nl.half().expect("built where the CPU has AVX-512");
+            let (first, second) = h.pairs();
+            let mut named = vec![0u8; first.len()];
+            let (mut same, mut expected) = (0, 0);
+            for i in 0..t.n_beads() {
+                assert_eq!(h.entries(i).len(), nl.of(i).len());
+                for (&j, &en) in nl.of(i).iter().zip(h.entries(i)) {
+                    if t.bead_cell[i] == t.bead_cell[j as usize] {
+                        assert_eq!(en, j | SAME_RING);
+                        same += 1;
+                        continue;
+                    }
+                    let p = (en & ENTRY_INDEX) as usize;
+                    let pair = (first[p] as usize, second[p]);
+                    if en & PARTNER == 0 {
+                        assert_eq!(pair, (i, j), "bead {i}");
+                        expected += 1;
+                        // In order of the first bead, then of its row.
+                        assert_eq!(p, expected - 1);
+                    } else {
+                        assert_eq!((pair.0 as u32, pair.1 as usize), (j, i), "bead {i}");
+                    }
+                    named[p] += 1;
+                }
+            }
+            assert!(first.iter().zip(second).all(|(a, b)| a < b));
+            assert!(
+                named.iter().all(|&k| k == 2),
+                "each pair named by its two beads"
+            );
+            assert!(!first.is_empty());
+            if std::ptr::eq(sim, &flat) {
+                assert!(same > 0, "flattened rings have same-ring entries");
             }
         }
     }

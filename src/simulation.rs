@@ -2,7 +2,7 @@
 //! division checks and output frames. Knows nothing of files.
 
 use crate::config::{DomainKind, Scenario};
-use crate::forces::{self, Terms};
+use crate::forces::{self, PairForces, Terms};
 use crate::initial::{self, InitialError};
 use crate::integrator;
 use crate::lifecycle::{self, Events};
@@ -58,6 +58,8 @@ pub struct Simulation {
     /// Counters.
     pub stats: Stats,
     rule: PairRule,
+    /// The force loop's buffer for the pair forces (scratch).
+    pairs: PairForces,
     /// Steps between division checks.
     pub steps_per_division: u64,
     /// Steps between output frames.
@@ -101,6 +103,7 @@ impl Simulation {
             terms: Terms::default(),
             stats,
             rule,
+            pairs: PairForces::default(),
         }
     }
 
@@ -163,6 +166,7 @@ impl Simulation {
             &self.neighbours,
             self.scenario.run.seed,
             self.terms,
+            &mut self.pairs,
         );
     }
 
@@ -217,6 +221,7 @@ impl Simulation {
             self.scenario.run.seed,
             self.terms,
             h,
+            &mut self.pairs,
         );
         if t.step.is_multiple_of(self.steps_per_division) {
             return Ok(Some(self.division_check()));

@@ -69,7 +69,14 @@ fn conservative_forces_are_minus_the_energy_gradient() {
         let (mut t, mut m) = configuration(kind);
         m.drag = 0.0; // velocities are zero anyway; friction needs relative motion
         let nl = list(&t, &m);
-        forces::compute(&mut t, &m, &nl, 1, Terms::default());
+        forces::compute(
+            &mut t,
+            &m,
+            &nl,
+            1,
+            Terms::default(),
+            &mut forces::PairForces::default(),
+        );
         let f = t.force.clone();
         let h = 1e-7;
         let mut worst: f64 = 0.0;
@@ -111,7 +118,14 @@ fn internal_forces_of_an_isolated_ring_sum_to_zero() {
     let mut m0 = m.clone();
     m0.drag = 0.0; // drag is external: the medium
     let nl = list(&t, &m0);
-    forces::compute(&mut t, &m0, &nl, 1, Terms::default());
+    forces::compute(
+        &mut t,
+        &m0,
+        &nl,
+        1,
+        Terms::default(),
+        &mut forces::PairForces::default(),
+    );
     let sum: DVec2 = t.force.iter().copied().sum();
     let scale: f64 = t.force.iter().map(|f| f.length()).sum();
     assert!(
@@ -148,7 +162,14 @@ fn forces_are_bit_identical_at_any_thread_count() {
         let mut t = t0.clone();
         pool.install(|| {
             let nl = list(&t, &m);
-            forces::compute(&mut t, &m, &nl, 7, Terms::default());
+            forces::compute(
+                &mut t,
+                &m,
+                &nl,
+                7,
+                Terms::default(),
+                &mut forces::PairForces::default(),
+            );
         });
         results.push(
             t.force

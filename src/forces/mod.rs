@@ -80,8 +80,16 @@ pub fn uses_lanes(model: &Model, nl: &NeighbourList, beads: usize, terms: Terms)
 /// part (terms 3 and 4 from other cells) into `tissue.contact`. Velocity
 /// terms use `tissue.vel` as it stands (the half-step velocity in the
 /// integrator).
-pub fn compute(tissue: &mut Tissue, model: &Model, nl: &NeighbourList, seed: u64, terms: Terms) {
-    kernel(tissue, model, nl, seed, terms, None);
+/// `pairs` is the step's buffer for the pair forces.
+pub fn compute(
+    tissue: &mut Tissue,
+    model: &Model,
+    nl: &NeighbourList,
+    seed: u64,
+    terms: Terms,
+    pairs: &mut PairForces,
+) {
+    kernel(tissue, model, nl, seed, terms, None, pairs);
 }
 
 /// [`compute`], then the closing half kick of velocity Verlet,
@@ -97,12 +105,13 @@ pub fn compute_and_kick(
     seed: u64,
     terms: Terms,
     h: f64,
+    pairs: &mut PairForces,
 ) {
     if velocity_coupled(model, terms) {
-        kernel(tissue, model, nl, seed, terms, None);
+        kernel(tissue, model, nl, seed, terms, None, pairs);
         crate::integrator::kick(&mut tissue.vel, &tissue.force, h);
     } else {
-        kernel(tissue, model, nl, seed, terms, Some(h));
+        kernel(tissue, model, nl, seed, terms, Some(h), pairs);
     }
 }
 
@@ -126,6 +135,7 @@ fn kernel(
     seed: u64,
     terms: Terms,
     kick: Option<f64>,
+    pairs: &mut PairForces,
 ) {
     let Tissue {
         pos,
@@ -270,6 +280,42 @@ fn kernel(
             amplitude: noise_amp,
             cells,
         }),
+        half: None,
+    };
+    // Each pair of different rings computed once, where the half list is
+    // built and the adhesion table symmetric (so the second bead's force
+    // is the exact negation of the first's); the sums then read them.
+    #[cfg(target_arch = "x86_64")]
+    let half = nl
+        .half()
+        .filter(|_| wide_ok && symmetric(&model.adhesion, nt));
+    #[cfg(target_arch = "x86_64")]
+    if let Some(h) = half {
+        let (first, second) = h.pairs();
+        let blocks = first.len().div_ceil(8);
+        pairs.force.resize(16 * blocks, 0.0);
+        // Three bytes of padding: the loop reads the bits by 32-bit gathers.
+        pairs.near.resize(blocks + 3, 0);
+        let e = base();
+        pairs
+            .force
+            .par_chunks_mut(16 * PAIR_BLOCKS)
+            .zip(pairs.near[..blocks].par_chunks_mut(PAIR_BLOCKS))
+            .enumerate()
+            .for_each(|(c, (f, near))| {
+                // SAFETY: `wide::supported` checked the CPU; the half list
+                // holds bead indices of different rings.
+                unsafe { wide::pair_forces(&e, first, second, 8 * PAIR_BLOCKS * c, f, near) };
+            });
+    }
+    #[cfg(target_arch = "x86_64")]
+    let base = || wide::Eight {
+        half: half.map(|list| wide::Half {
+            list,
+            force: &pairs.force,
+            near: &pairs.near,
+        }),
+        ..base()
     };
 
     match kick {
@@ -288,11 +334,15 @@ fn kernel(
                     let i0 = c * CHUNK;
                     let mut k = 0;
                     #[cfg(target_arch = "x86_64")]
+                    let mut carry = None;
+                    #[cfg(target_arch = "x86_64")]
                     while wide_ok && k + 8 <= f_out.len() {
                         let (f8, c8) = (&mut f_out[k..k + 8], &mut c_out[k..k + 8]);
                         // SAFETY: `wide::supported` checked the CPU; the
                         // tissue's topology and the list are consistent.
-                        unsafe { wide::eight(&e, i0 + k, flat_mut(f8), flat_mut(c8), None) };
+                        carry = Some(unsafe {
+                            wide::eight(&e, i0 + k, flat_mut(f8), flat_mut(c8), None, carry)
+                        });
                         k += 8;
                     }
                     for k in k..f_out.len() {
@@ -314,6 +364,8 @@ fn kernel(
                     let i0 = c * CHUNK;
                     let mut k = 0;
                     #[cfg(target_arch = "x86_64")]
+                    let mut carry = None;
+                    #[cfg(target_arch = "x86_64")]
                     while wide_ok && k + 8 <= f_out.len() {
                         let (f8, c8, v8) = (
                             &mut f_out[k..k + 8],
@@ -321,15 +373,16 @@ fn kernel(
                             &mut v_out[k..k + 8],
                         );
                         // SAFETY: as above.
-                        unsafe {
+                        carry = Some(unsafe {
                             wide::eight(
                                 &e,
                                 i0 + k,
                                 flat_mut(f8),
                                 flat_mut(c8),
                                 Some((flat_mut(v8), h)),
+                                carry,
                             )
-                        };
+                        });
                         k += 8;
                     }
                     for k in k..f_out.len() {
@@ -344,6 +397,26 @@ fn kernel(
 
 /// Beads per parallel work item.
 const CHUNK: usize = 64;
+
+/// Blocks of eight pairs per parallel work item of the pair forces.
+#[cfg(target_arch = "x86_64")]
+const PAIR_BLOCKS: usize = 64;
+
+/// Whether the `n × n` type-pair table `t` is symmetric, bit for bit.
+fn symmetric(t: &[f64], n: usize) -> bool {
+    (0..n).all(|a| (0..n).all(|b| t[a * n + b].to_bits() == t[b * n + a].to_bits()))
+}
+
+/// The contact forces of the half list's pairs in one step
+/// ([`NeighbourList::half`]): a buffer the force loop fills and reads each
+/// step, kept between steps so that a step allocates nothing.
+#[derive(Debug, Clone, Default)]
+pub struct PairForces {
+    /// Pair `p`'s force on its first bead at `2p`, `2p + 1`.
+    force: Vec<f64>,
+    /// Whether pair `p` is within the contact range: bit `p % 8` of byte `p / 8`.
+    near: Vec<u8>,
+}
 
 /// A slice of `DVec2` as its `f64` components `[x0, y0, x1, y1, …]`.
 #[cfg(target_arch = "x86_64")]
@@ -469,9 +542,25 @@ mod tests {
                 };
                 for kick in kicks {
                     let mut a = sim.tissue.clone();
-                    kernel(&mut a, &sim.model, &sim.neighbours, seed, scalar, kick);
+                    kernel(
+                        &mut a,
+                        &sim.model,
+                        &sim.neighbours,
+                        seed,
+                        scalar,
+                        kick,
+                        &mut PairForces::default(),
+                    );
                     let mut b = sim.tissue.clone();
-                    kernel(&mut b, &sim.model, &sim.neighbours, seed, terms, kick);
+                    kernel(
+                        &mut b,
+                        &sim.model,
+                        &sim.neighbours,
+                        seed,
+                        terms,
+                        kick,
+                        &mut PairForces::default(),
+                    );
                     assert!(a.force.iter().any(|f| *f != DVec2::ZERO));
                     assert!(a.contact.iter().any(|f| *f != DVec2::ZERO));
                     let bits = |v: &[DVec2]| -> Vec<[u64; 2]> {
@@ -539,6 +628,22 @@ mod tests {
         for _ in 0..100 {
             three.step().unwrap();
         }
+        // Rings flattened to a third of their height: pairs of one ring in
+        // the rows (self-repulsion).
+        let mut flat = confluent(2000);
+        for p in &mut flat.tissue.pos {
+            p.y *= 0.3;
+        }
+        flat.set_terms(flat.terms);
+        // Friction between every pair of types (symmetric tables: the half
+        // list's path).
+        let mut rubbing = mixture.clone();
+        rubbing.model.friction = vec![0.3, 0.5, 0.5, 0.7];
+        // Where the half list is built, the loop takes the pairs from it,
+        // except with the three types' asymmetric adhesion table.
+        let half = crate::avx512::available();
+        assert_eq!(mixture.neighbours.half().is_some(), half);
+        assert!(!symmetric(&three.model.adhesion, 3) && symmetric(&mixture.model.adhesion, 2));
         for sim in [
             &confluent(3000),
             &confluent(1003),
@@ -546,6 +651,8 @@ mod tests {
             &open,
             &walls,
             &three,
+            &flat,
+            &rubbing,
         ] {
             assert_lanes_agree(sim);
         }
@@ -561,7 +668,14 @@ mod tests {
         let seed = sim.scenario.run.seed;
         let h = 0.37 * sim.model.dt;
         let mut a = sim.tissue.clone();
-        compute(&mut a, &sim.model, &sim.neighbours, seed, Terms::default());
+        compute(
+            &mut a,
+            &sim.model,
+            &sim.neighbours,
+            seed,
+            Terms::default(),
+            &mut PairForces::default(),
+        );
         crate::integrator::kick(&mut a.vel, &a.force, h);
         let mut b = sim.tissue.clone();
         compute_and_kick(
@@ -571,6 +685,7 @@ mod tests {
             seed,
             Terms::default(),
             h,
+            &mut PairForces::default(),
         );
         assert!(a.vel.iter().any(|v| *v != DVec2::ZERO));
         assert_eq!(a.force, b.force);

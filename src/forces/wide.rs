@@ -13,9 +13,10 @@
 //! noise are added lane by lane with their scalar formulas, in their place
 //! in the sum.
 
-use super::{bending, bonds, noise, walls};
+use super::{bending, bonds, contact, noise, walls};
 use crate::avx512::{gather_xy, min_image};
 use crate::model::{Domain, Model};
+use crate::neighbours::{ENTRY_INDEX, HalfList, PARTNER, SAME_RING};
 use glam::DVec2;
 use std::arch::x86_64::*;
 
@@ -62,6 +63,19 @@ pub(super) struct Eight<'a> {
     /// Whether the domain's walls push.
     pub walls: bool,
     pub noise: Option<Noise<'a>>,
+    /// The half list and the forces of its pairs ([`pair_forces`]), when
+    /// the contacts are summed from them instead of computed per row.
+    pub half: Option<Half<'a>>,
+}
+
+/// The half list and its pairs' contact forces of this step.
+pub(super) struct Half<'a> {
+    pub list: &'a HalfList,
+    /// Pair `p`'s force on its first bead, `[x, y]` at `2p`.
+    pub force: &'a [f64],
+    /// Whether pair `p` is within the contact range: bit `p % 8` of byte
+    /// `p / 8`.
+    pub near: &'a [u8],
 }
 
 /// The noise's key and amplitude.
@@ -202,6 +216,60 @@ unsafe fn table(t: &[f64], reg: Option<__m512d>, mask: __mmask8, law: __m256i) -
     }
 }
 
+/// The contact law in lanes, [`contact::force`]'s operations: `r = √r2`
+/// and `s = f(r) / r` with `f(r) = k_R (r_R − r) [r < r_R] − k_A (r_A − r)
+/// [r < r_A]`, and the lanes where `r ≠ 0` (the force is `s·d` there, zero
+/// elsewhere).
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn contact_law(
+    r2: __m512d,
+    (k_r, r_r): (__m512d, __m512d),
+    (k_a, r_a): (__m512d, __m512d),
+) -> (__m512d, __mmask8) {
+    let zero = _mm512_setzero_pd();
+    let r = _mm512_sqrt_pd(r2);
+    let rep = keep(
+        _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r, r_r),
+        _mm512_mul_pd(k_r, _mm512_sub_pd(r_r, r)),
+    );
+    let adh = keep(
+        _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r, r_a),
+        _mm512_mul_pd(k_a, _mm512_sub_pd(r_a, r)),
+    );
+    let s = _mm512_div_pd(_mm512_sub_pd(_mm512_add_pd(zero, rep), adh), r);
+    (s, _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(r, zero))
+}
+
+/// Adds `friction::force(v_i − v_j, t_i, μ)` to `(fcx, fcy)` in the lanes
+/// of `mask` where `μ ≠ 0`.
+///
+/// # Safety
+/// Every such lane's `j` must be a bead index of `e.vel`.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn add_friction(
+    e: &Eight,
+    mu: __m512d,
+    mask: __mmask8,
+    j: __m256i,
+    (vxi, vyi): (__m512d, __m512d),
+    (tx, ty): (__m512d, __m512d),
+    (fcx, fcy): (&mut __m512d, &mut __m512d),
+) {
+    let rub = mask & _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(mu, _mm512_setzero_pd());
+    if rub == 0 {
+        return;
+    }
+    // SAFETY: by the caller's contract.
+    let (vxj, vyj) = unsafe { gather_xy(e.vel.as_ptr(), rub, j) };
+    let (ux, uy) = (_mm512_sub_pd(vxi, vxj), _mm512_sub_pd(vyi, vyj));
+    let dot = _mm512_add_pd(_mm512_mul_pd(ux, tx), _mm512_mul_pd(uy, ty));
+    let c = _mm512_mul_pd(neg(mu), dot);
+    *fcx = _mm512_mask_add_pd(*fcx, rub, *fcx, _mm512_mul_pd(c, tx));
+    *fcy = _mm512_mask_add_pd(*fcy, rub, *fcy, _mm512_mul_pd(c, ty));
+}
+
 /// `−a`, lane by lane (the sign bit flipped, as scalar negation).
 #[inline]
 #[target_feature(enable = "avx512f")]
@@ -212,132 +280,226 @@ fn neg(a: __m512d) -> __m512d {
     ))
 }
 
-/// Forces, contact forces and (with `kick = Some(h)`) kicked velocities of
-/// the beads `i0 .. i0 + 8`, as `[x, y, …]` into `force`, `contact` and
-/// `vel_out` (8 beads = 16 values each).
+/// The contact forces of the half list's pairs from `p0`, eight at a time
+/// (`near.len()` blocks, the last one short at the end of the list), on
+/// their first beads, as `[x, y, …]` into `out` (16 values a block), and
+/// which of them are within the contact range, as the bits of `near`.
+/// Each pair's force is what the row loop computes for the first bead's
+/// lane (the same operations), or `+0` beyond the range; the second bead's
+/// is its exact negation (IEEE subtraction, the minimum image and the
+/// contact law are odd in the separation; the adhesion table must be
+/// symmetric).
 ///
 /// # Safety
-/// The CPU must have AVX-512F and AVX-512VL ([`supported`]); `i0 + 8` must
-/// not exceed the bead count; the topology and the rows must be consistent
-/// (every index a bead index, every type a type index, every cell a ring).
+/// As [`eight`]; `first` and `second` hold bead indices of beads of
+/// different rings.
 #[target_feature(enable = "avx512f,avx512vl")]
-pub(super) unsafe fn eight(
+pub(super) unsafe fn pair_forces(
     e: &Eight,
-    i0: usize,
-    force: &mut [f64],
-    contact: &mut [f64],
-    kick: Option<(&mut [f64], f64)>,
+    first: &[u32],
+    second: &[u32],
+    p0: usize,
+    out: &mut [f64],
+    near: &mut [u8],
 ) {
-    assert!(force.len() == 16 && contact.len() == 16 && (i0 + 8) * 2 <= e.pos.len());
-    assert!(e.bead_cell.len() >= i0 + 8 && e.prev.len() >= i0 + 8 && e.next.len() >= i0 + 8);
-    assert!(e.bead_type.len() >= i0 + 8 && e.count.len() >= i0 + 8);
-    assert!(if kick.is_some() {
-        !e.friction_on
-    } else {
-        e.vel.len() == e.pos.len()
+    assert!(first.len() == second.len() && out.len() == 16 * near.len());
+    assert!(p0 + 8 * near.len() < first.len() + 8);
+    let small = e.adhesion8.map(|a| {
+        // SAFETY: the array holds 8 values.
+        unsafe { _mm512_loadu_pd(a.as_ptr()) }
     });
-    // SAFETY: bounds of the contiguous loads are asserted above; gathered
-    // indices are valid by the caller's contract.
+    let (rc2, k_r, r_r, r_a) = (
+        _mm512_set1_pd(e.rc2),
+        _mm512_set1_pd(e.repulsion_stiffness),
+        _mm512_set1_pd(e.repulsion_range),
+        _mm512_set1_pd(e.adhesion_range),
+    );
+    let nt = _mm256_set1_epi32(e.nt as i32);
+    let types = e.bead_type.as_ptr() as *const i32;
+    for (k, (out, near)) in out.chunks_exact_mut(16).zip(near.iter_mut()).enumerate() {
+        let p = p0 + 8 * k;
+        let m = (0xffu32 >> 8usize.saturating_sub(first.len() - p)) as __mmask8;
+        // SAFETY: the masked loads read pairs `p ..` within the slices
+        // (asserted); gathered indices are bead and type indices by the
+        // caller's contract; `out` holds 16 values.
+        unsafe {
+            let ii = _mm256_maskz_loadu_epi32(m, first.as_ptr().add(p) as *const i32);
+            let jj = _mm256_maskz_loadu_epi32(m, second.as_ptr().add(p) as *const i32);
+            let (xi, yi) = gather_xy(e.pos.as_ptr(), m, ii);
+            let (xj, yj) = gather_xy(e.pos.as_ptr(), m, jj);
+            let (dx, dy) = min_image(e.domain, m, _mm512_sub_pd(xi, xj), _mm512_sub_pd(yi, yj));
+            let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
+            let close = m & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, rc2);
+            *near = close;
+            let ti = _mm256_mmask_i32gather_epi32::<4>(_mm256_setzero_si256(), close, ii, types);
+            let tj = _mm256_mmask_i32gather_epi32::<4>(_mm256_setzero_si256(), close, jj, types);
+            let law = _mm256_add_epi32(_mm256_mullo_epi32(ti, nt), tj);
+            let ka = table(e.adhesion, small, close, law);
+            let ra = keep(close, r_a);
+            let (s, r_ok) = contact_law(r2, (k_r, r_r), (ka, ra));
+            let ok = close & r_ok;
+            let (a, b) = join(
+                keep(ok, _mm512_mul_pd(dx, s)),
+                keep(ok, _mm512_mul_pd(dy, s)),
+            );
+            _mm512_storeu_pd(out.as_mut_ptr(), a);
+            _mm512_storeu_pd(out.as_mut_ptr().add(8), b);
+        }
+    }
+}
+
+/// The contacts of the beads `i0 .. i0 + 8` summed in row order from the
+/// half list's pair forces, row step by row step (each lane one bead's
+/// `t`-th entry): the first bead's force, negated for the second (an exact
+/// negation; a `±0` beyond the range leaves the sum as it is, as skipping
+/// the pair does), with friction after each pair in range as the row loop
+/// adds it. Returns the sums and the lanes whose rows hold pairs of their
+/// own ring ([`own_ring`] adds those).
+///
+/// # Safety
+/// As [`eight`]; `h` is the half list of the rows and its forces of this
+/// step, with `near` padded by three bytes.
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl")]
+unsafe fn half_contacts(
+    e: &Eight,
+    h: &Half,
+    i0: usize,
+    ti: __m256i,
+    (vxi, vyi): (__m512d, __m512d),
+    (tx, ty): (__m512d, __m512d),
+) -> ((__m512d, __m512d), __mmask8) {
+    let (start, entries) = h.list.raw_entries();
+    let (first, second) = h.list.pairs();
+    assert!(start.len() > i0 + 8);
+    // SAFETY: the loads read `start[i0 .. i0 + 9]`; gathered entries,
+    // pairs, beads and types are in range by the caller's contract.
     unsafe {
         let zero = _mm512_setzero_pd();
-        let p = e.pos.as_ptr().add(2 * i0);
-        let (xi, yi) = split(_mm512_loadu_pd(p), _mm512_loadu_pd(p.add(8)));
-        let q = match &kick {
-            Some((v, _)) => v.as_ptr(),
-            None => e.vel.as_ptr().add(2 * i0),
-        };
-        let (vxi, vyi) = split(_mm512_loadu_pd(q), _mm512_loadu_pd(q.add(8)));
-        let prev = _mm256_loadu_si256(e.prev.as_ptr().add(i0) as *const __m256i);
-        let next = _mm256_loadu_si256(e.next.as_ptr().add(i0) as *const __m256i);
-        let ti = _mm256_loadu_si256(e.bead_type.as_ptr().add(i0) as *const __m256i);
-        let beads = _mm256_add_epi32(
-            _mm256_set1_epi32(i0 as i32),
-            _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0),
+        let s0 = _mm256_loadu_si256(start.as_ptr().add(i0) as *const __m256i);
+        let s1 = _mm256_loadu_si256(start.as_ptr().add(i0 + 1) as *const __m256i);
+        let count = _mm256_sub_epi32(s1, s0);
+        let mut counts = [0u32; 8];
+        _mm256_storeu_si256(counts.as_mut_ptr() as *mut __m256i, count);
+        let longest = counts.iter().copied().max().unwrap_or(0);
+        let row_law = _mm256_mullo_epi32(ti, _mm256_set1_epi32(e.nt as i32));
+        let small = e.friction8.map(|f| _mm512_loadu_pd(f.as_ptr()));
+        let (same_bit, partner_bit) = (
+            _mm256_set1_epi32(SAME_RING as i32),
+            _mm256_set1_epi32(PARTNER as i32),
         );
-        let (xp, yp) = neighbours_along(e.pos, i0, -1, prev, beads);
-        let (xn, yn) = neighbours_along(e.pos, i0, 1, next, beads);
-        let (mut kt, mut lt, mut pt) = ([0.0f64; 8], [0.0f64; 8], [0.0f64; 8]);
-        for l in 0..8 {
-            let tp = &e.types[e.bead_type[i0 + l] as usize];
-            (kt[l], lt[l], pt[l]) = (tp.stiffness, tp.rest_length, tp.pressure);
-        }
-        let k = _mm512_loadu_pd(kt.as_ptr());
-        let l0 = _mm512_loadu_pd(lt.as_ptr());
-
-        // Bonds: `spring_force_pair(xp − xi, xn − xi, K, l0)`.
-        let (dpx, dpy) = (_mm512_sub_pd(xp, xi), _mm512_sub_pd(yp, yi));
-        let (dnx, dny) = (_mm512_sub_pd(xn, xi), _mm512_sub_pd(yn, yi));
-        let rp = _mm512_sqrt_pd(_mm512_add_pd(
-            _mm512_mul_pd(dpx, dpx),
-            _mm512_mul_pd(dpy, dpy),
-        ));
-        let rn = _mm512_sqrt_pd(_mm512_add_pd(
-            _mm512_mul_pd(dnx, dnx),
-            _mm512_mul_pd(dny, dny),
-        ));
-        let sp = _mm512_div_pd(_mm512_mul_pd(k, _mm512_sub_pd(rp, l0)), rp);
-        let sn = _mm512_div_pd(_mm512_mul_pd(k, _mm512_sub_pd(rn, l0)), rn);
-        let p_ok = _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(rp, zero);
-        let n_ok = _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(rn, zero);
-        let mut fx = _mm512_add_pd(
-            keep(p_ok, _mm512_mul_pd(dpx, sp)),
-            keep(n_ok, _mm512_mul_pd(dnx, sn)),
-        );
-        let mut fy = _mm512_add_pd(
-            keep(p_ok, _mm512_mul_pd(dpy, sp)),
-            keep(n_ok, _mm512_mul_pd(dny, sn)),
-        );
-
-        if e.bond_damping != 0.0 {
-            (fx, fy) = per_lane(fx, fy, |l, f| {
-                let i = i0 + l;
-                let (ip, inx) = (e.prev[i] as usize, e.next[i] as usize);
-                let (xi, vi) = (at(e.pos, i), at(e.vel, i));
-                f + (bonds::damping_force(at(e.pos, ip) - xi, at(e.vel, ip) - vi, e.bond_damping)
-                    + bonds::damping_force(
-                        at(e.pos, inx) - xi,
-                        at(e.vel, inx) - vi,
-                        e.bond_damping,
-                    ))
-            });
-        }
-
-        // Pressure: `0.5 P (s_y, −s_x)` with `s = x_next − x_prev`.
-        let (sx, sy) = (_mm512_sub_pd(xn, xp), _mm512_sub_pd(yn, yp));
-        if e.pressure_on {
-            let hp = _mm512_mul_pd(_mm512_set1_pd(0.5), _mm512_loadu_pd(pt.as_ptr()));
-            fx = _mm512_add_pd(fx, _mm512_mul_pd(hp, sy));
-            fy = _mm512_add_pd(fy, _mm512_mul_pd(hp, neg(sx)));
-        }
-        if e.bending != 0.0 {
-            (fx, fy) = per_lane(fx, fy, |l, f| {
-                let i = i0 + l;
-                let (ip, inx) = (e.prev[i] as usize, e.next[i] as usize);
-                let (ipp, inn) = (e.prev[ip] as usize, e.next[inx] as usize);
-                let x = [ipp, ip, i, inx, inn].map(|b| at(e.pos, b));
-                f + bending::force(x, e.bending)
-            });
-        }
-        // Drag: `−γ v`.
-        let g = _mm512_set1_pd(-e.drag);
-        fx = _mm512_add_pd(fx, _mm512_mul_pd(g, vxi));
-        fy = _mm512_add_pd(fy, _mm512_mul_pd(g, vyi));
-
-        // Friction tangent: `normalize_or_zero(s)`.
-        let (mut tx, mut ty) = (zero, zero);
-        if e.friction_on {
-            let rcp = _mm512_div_pd(
-                _mm512_set1_pd(1.0),
-                _mm512_sqrt_pd(_mm512_add_pd(_mm512_mul_pd(sx, sx), _mm512_mul_pd(sy, sy))),
+        let sign = _mm512_set1_epi64(i64::MIN);
+        let (mut fcx, mut fcy, mut own) = (zero, zero, 0);
+        for t in 0..longest {
+            let tv = _mm256_set1_epi32(t as i32);
+            let valid = _mm256_cmpgt_epu32_mask(count, tv);
+            let en = _mm256_mmask_i32gather_epi32::<4>(
+                _mm256_setzero_si256(),
+                valid,
+                _mm256_add_epi32(s0, tv),
+                entries.as_ptr() as *const i32,
             );
-            let finite =
-                _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(rcp), _mm512_set1_pd(f64::INFINITY));
-            let ok = finite & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(rcp, zero);
-            tx = keep(ok, _mm512_mul_pd(sx, rcp));
-            ty = keep(ok, _mm512_mul_pd(sy, rcp));
+            let same = valid & _mm256_test_epi32_mask(en, same_bit);
+            own |= same;
+            let pair = valid & !same;
+            let partner = pair & _mm256_test_epi32_mask(en, partner_bit);
+            let p = _mm256_and_si256(en, _mm256_set1_epi32(ENTRY_INDEX as i32));
+            let (cx, cy) = gather_xy(h.force.as_ptr(), pair, p);
+            let flip = |c: __m512d| {
+                _mm512_castsi512_pd(_mm512_mask_xor_epi64(
+                    _mm512_castpd_si512(c),
+                    partner,
+                    _mm512_castpd_si512(c),
+                    sign,
+                ))
+            };
+            fcx = _mm512_mask_add_pd(fcx, pair, fcx, flip(cx));
+            fcy = _mm512_mask_add_pd(fcy, pair, fcy, flip(cy));
+            if e.friction_on {
+                // Pairs in range: bit `p % 8` of byte `p / 8`.
+                let bytes = _mm256_mmask_i32gather_epi32::<1>(
+                    _mm256_setzero_si256(),
+                    pair,
+                    _mm256_srli_epi32::<3>(p),
+                    h.near.as_ptr() as *const i32,
+                );
+                let bit = _mm256_srlv_epi32(bytes, _mm256_and_si256(p, _mm256_set1_epi32(7)));
+                let close = pair & _mm256_test_epi32_mask(bit, _mm256_set1_epi32(1));
+                if close == 0 {
+                    continue;
+                }
+                // The partner: the pair's other bead.
+                let j = _mm256_mmask_i32gather_epi32::<4>(
+                    _mm256_setzero_si256(),
+                    close & !partner,
+                    p,
+                    second.as_ptr() as *const i32,
+                );
+                let j = _mm256_mmask_i32gather_epi32::<4>(
+                    j,
+                    close & partner,
+                    p,
+                    first.as_ptr() as *const i32,
+                );
+                let tj = _mm256_mmask_i32gather_epi32::<4>(
+                    _mm256_setzero_si256(),
+                    close,
+                    j,
+                    e.bead_type.as_ptr() as *const i32,
+                );
+                let mu = table(e.friction, small, close, _mm256_add_epi32(row_law, tj));
+                let (vi, t) = ((vxi, vyi), (tx, ty));
+                add_friction(e, mu, close, j, vi, t, (&mut fcx, &mut fcy));
+            }
         }
+        ((fcx, fcy), own)
+    }
+}
 
-        // Contacts, in row order.
+/// The self-repulsion of bead `i` from the beads of its own ring in its
+/// row, in row order, added to `f` (the row loop's same-ring lanes).
+fn own_ring(e: &Eight, h: &Half, i: usize, mut f: DVec2) -> DVec2 {
+    let law = contact::ContactLaw {
+        repulsion_stiffness: e.repulsion_stiffness,
+        repulsion_range: e.repulsion_range,
+        adhesion_stiffness: 0.0,
+        adhesion_range: 0.0,
+    };
+    let xi = at(e.pos, i);
+    for &en in h.list.entries(i) {
+        if en & SAME_RING != 0 {
+            let d = e.domain.delta(xi, at(e.pos, (en & ENTRY_INDEX) as usize));
+            let r2 = d.length_squared();
+            if r2 < e.rr2 {
+                f += contact::force(d, r2.sqrt(), &law);
+            }
+        }
+    }
+    f
+}
+
+/// The contacts of the beads `i0 .. i0 + 8` computed row step by row step
+/// (the lanes of one step are eight beads' `t`-th partners): the same-ring
+/// ones added to `(fx, fy)`, the others (with friction) returned.
+///
+/// # Safety
+/// As [`eight`].
+#[allow(clippy::too_many_arguments)]
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl")]
+unsafe fn row_contacts(
+    e: &Eight,
+    i0: usize,
+    beads: __m256i,
+    ti: __m256i,
+    (xi, yi): (__m512d, __m512d),
+    (vxi, vyi): (__m512d, __m512d),
+    (tx, ty): (__m512d, __m512d),
+    (fx, fy): (&mut __m512d, &mut __m512d),
+) -> (__m512d, __m512d) {
+    // SAFETY: by the caller's contract.
+    unsafe {
+        let zero = _mm512_setzero_pd();
         // Same ring: `j` in the bead's ring range (rings are contiguous),
         // which is `bead_cell[j] == bead_cell[i]`.
         let (mut starts, mut lens) = ([0u32; 8], [0u32; 8]);
@@ -400,37 +562,221 @@ pub(super) unsafe fn eight(
             let law = _mm256_add_epi32(row_law, tj);
             let ka = table(e.adhesion, small.map(|t| t.0), other, law);
             let ra = keep(other, r_a);
-            let r = _mm512_sqrt_pd(r2);
-            let rep = keep(
-                _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r, r_r),
-                _mm512_mul_pd(k_r, _mm512_sub_pd(r_r, r)),
-            );
-            let adh = keep(
-                _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r, ra),
-                _mm512_mul_pd(ka, _mm512_sub_pd(ra, r)),
-            );
-            let s = _mm512_div_pd(_mm512_sub_pd(_mm512_add_pd(zero, rep), adh), r);
-            let r_ok = _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(r, zero);
+            let (s, r_ok) = contact_law(r2, (k_r, r_r), (ka, ra));
             let cx = keep(r_ok, _mm512_mul_pd(dx, s));
             let cy = keep(r_ok, _mm512_mul_pd(dy, s));
             let own = near & same;
-            fx = _mm512_mask_add_pd(fx, own, fx, cx);
-            fy = _mm512_mask_add_pd(fy, own, fy, cy);
+            *fx = _mm512_mask_add_pd(*fx, own, *fx, cx);
+            *fy = _mm512_mask_add_pd(*fy, own, *fy, cy);
             fcx = _mm512_mask_add_pd(fcx, other, fcx, cx);
             fcy = _mm512_mask_add_pd(fcy, other, fcy, cy);
             if e.friction_on {
                 let mu = table(e.friction, small.map(|t| t.1), other, law);
-                let rub = other & _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(mu, zero);
-                if rub != 0 {
-                    let (vxj, vyj) = gather_xy(e.vel.as_ptr(), rub, j);
-                    let (ux, uy) = (_mm512_sub_pd(vxi, vxj), _mm512_sub_pd(vyi, vyj));
-                    let dot = _mm512_add_pd(_mm512_mul_pd(ux, tx), _mm512_mul_pd(uy, ty));
-                    let c = _mm512_mul_pd(neg(mu), dot);
-                    fcx = _mm512_mask_add_pd(fcx, rub, fcx, _mm512_mul_pd(c, tx));
-                    fcy = _mm512_mask_add_pd(fcy, rub, fcy, _mm512_mul_pd(c, ty));
-                }
+                let (vi, t) = ((vxi, vyi), (tx, ty));
+                add_friction(e, mu, other, j, vi, t, (&mut fcx, &mut fcy));
             }
         }
+        (fcx, fcy)
+    }
+}
+
+/// Bead `i`'s bond to its next bead as [`eight`] computes it, `d·s` with
+/// `d = x_next − x_i`, `s = K (r − l0) / r` (before the `r ≠ 0` mask), its
+/// length `r` and the bead's type: what the next call, for the beads from
+/// `i + 1`, takes as bead `i + 1`'s bond to its prev.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct NextBond {
+    x: f64,
+    y: f64,
+    r: f64,
+    ty: u32,
+}
+
+/// Forces, contact forces and (with `kick = Some(h)`) kicked velocities of
+/// the beads `i0 .. i0 + 8`, as `[x, y, …]` into `force`, `contact` and
+/// `vel_out` (8 beads = 16 values each).
+///
+/// # Safety
+/// The CPU must have AVX-512F and AVX-512VL ([`supported`]); `i0 + 8` must
+/// not exceed the bead count; the topology and the rows must be consistent
+/// (every index a bead index, every type a type index, every cell a ring).
+#[target_feature(enable = "avx512f,avx512vl")]
+pub(super) unsafe fn eight(
+    e: &Eight,
+    i0: usize,
+    force: &mut [f64],
+    contact: &mut [f64],
+    kick: Option<(&mut [f64], f64)>,
+    carry: Option<NextBond>,
+) -> NextBond {
+    assert!(force.len() == 16 && contact.len() == 16 && (i0 + 8) * 2 <= e.pos.len());
+    assert!(e.bead_cell.len() >= i0 + 8 && e.prev.len() >= i0 + 8 && e.next.len() >= i0 + 8);
+    assert!(e.bead_type.len() >= i0 + 8 && e.count.len() >= i0 + 8);
+    assert!(if kick.is_some() {
+        !e.friction_on
+    } else {
+        e.vel.len() == e.pos.len()
+    });
+    // SAFETY: bounds of the contiguous loads are asserted above; gathered
+    // indices are valid by the caller's contract.
+    unsafe {
+        let zero = _mm512_setzero_pd();
+        let p = e.pos.as_ptr().add(2 * i0);
+        let (xi, yi) = split(_mm512_loadu_pd(p), _mm512_loadu_pd(p.add(8)));
+        let q = match &kick {
+            Some((v, _)) => v.as_ptr(),
+            None => e.vel.as_ptr().add(2 * i0),
+        };
+        let (vxi, vyi) = split(_mm512_loadu_pd(q), _mm512_loadu_pd(q.add(8)));
+        let prev = _mm256_loadu_si256(e.prev.as_ptr().add(i0) as *const __m256i);
+        let next = _mm256_loadu_si256(e.next.as_ptr().add(i0) as *const __m256i);
+        let ti = _mm256_loadu_si256(e.bead_type.as_ptr().add(i0) as *const __m256i);
+        let beads = _mm256_add_epi32(
+            _mm256_set1_epi32(i0 as i32),
+            _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0),
+        );
+        let (xp, yp) = neighbours_along(e.pos, i0, -1, prev, beads);
+        let (xn, yn) = neighbours_along(e.pos, i0, 1, next, beads);
+        let (mut kt, mut lt, mut pt) = ([0.0f64; 8], [0.0f64; 8], [0.0f64; 8]);
+        for l in 0..8 {
+            let tp = &e.types[e.bead_type[i0 + l] as usize];
+            (kt[l], lt[l], pt[l]) = (tp.stiffness, tp.rest_length, tp.pressure);
+        }
+        let k = _mm512_loadu_pd(kt.as_ptr());
+        let l0 = _mm512_loadu_pd(lt.as_ptr());
+
+        // Bonds: `spring_force_pair(xp − xi, xn − xi, K, l0)`, each bond
+        // computed once. Bead `i`'s bond to its prev is the negation of its
+        // prev's bond to its next, bit for bit (`xp − xi = −(xi − xp)`, the
+        // same length, the same K and l0 where the two beads have one
+        // type): so lane `l` takes lane `l − 1`'s (lane 0 the bond carried
+        // from bead `i0 − 1`), and only the lanes whose prev is elsewhere
+        // (a ring's first bead) compute their own.
+        let (dnx, dny) = (_mm512_sub_pd(xn, xi), _mm512_sub_pd(yn, yi));
+        let rn = _mm512_sqrt_pd(_mm512_add_pd(
+            _mm512_mul_pd(dnx, dnx),
+            _mm512_mul_pd(dny, dny),
+        ));
+        let sn = _mm512_div_pd(_mm512_mul_pd(k, _mm512_sub_pd(rn, l0)), rn);
+        let (bnx, bny) = (_mm512_mul_pd(dnx, sn), _mm512_mul_pd(dny, sn));
+        let c = carry.unwrap_or(NextBond {
+            x: 0.0,
+            y: 0.0,
+            r: 0.0,
+            ty: u32::MAX,
+        });
+        let shift = |v: __m512d, first: f64| {
+            _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
+                _mm512_castpd_si512(v),
+                _mm512_castpd_si512(_mm512_set1_pd(first)),
+            ))
+        };
+        let along = _mm256_cmpeq_epi32_mask(prev, _mm256_sub_epi32(beads, _mm256_set1_epi32(1)))
+            & _mm256_cmpeq_epi32_mask(
+                ti,
+                _mm256_alignr_epi32::<7>(ti, _mm256_set1_epi32(c.ty as i32)),
+            );
+        let (mut bpx, mut bpy, mut rp) =
+            (neg(shift(bnx, c.x)), neg(shift(bny, c.y)), shift(rn, c.r));
+        if along != 0xff {
+            let own = !along;
+            let (dpx, dpy) = (_mm512_sub_pd(xp, xi), _mm512_sub_pd(yp, yi));
+            let r = _mm512_sqrt_pd(_mm512_add_pd(
+                _mm512_mul_pd(dpx, dpx),
+                _mm512_mul_pd(dpy, dpy),
+            ));
+            let sp = _mm512_div_pd(_mm512_mul_pd(k, _mm512_sub_pd(r, l0)), r);
+            bpx = _mm512_mask_mul_pd(bpx, own, dpx, sp);
+            bpy = _mm512_mask_mul_pd(bpy, own, dpy, sp);
+            rp = _mm512_mask_mov_pd(rp, own, r);
+        }
+        let p_ok = _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(rp, zero);
+        let n_ok = _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(rn, zero);
+        let mut fx = _mm512_add_pd(keep(p_ok, bpx), keep(n_ok, bnx));
+        let mut fy = _mm512_add_pd(keep(p_ok, bpy), keep(n_ok, bny));
+        let last = |v: __m512d| _mm512_cvtsd_f64(_mm512_permutexvar_pd(_mm512_set1_epi64(7), v));
+        let next_bond = NextBond {
+            x: last(bnx),
+            y: last(bny),
+            r: last(rn),
+            ty: e.bead_type[i0 + 7],
+        };
+
+        if e.bond_damping != 0.0 {
+            (fx, fy) = per_lane(fx, fy, |l, f| {
+                let i = i0 + l;
+                let (ip, inx) = (e.prev[i] as usize, e.next[i] as usize);
+                let (xi, vi) = (at(e.pos, i), at(e.vel, i));
+                f + (bonds::damping_force(at(e.pos, ip) - xi, at(e.vel, ip) - vi, e.bond_damping)
+                    + bonds::damping_force(
+                        at(e.pos, inx) - xi,
+                        at(e.vel, inx) - vi,
+                        e.bond_damping,
+                    ))
+            });
+        }
+
+        // Pressure: `0.5 P (s_y, −s_x)` with `s = x_next − x_prev`.
+        let (sx, sy) = (_mm512_sub_pd(xn, xp), _mm512_sub_pd(yn, yp));
+        if e.pressure_on {
+            let hp = _mm512_mul_pd(_mm512_set1_pd(0.5), _mm512_loadu_pd(pt.as_ptr()));
+            fx = _mm512_add_pd(fx, _mm512_mul_pd(hp, sy));
+            fy = _mm512_add_pd(fy, _mm512_mul_pd(hp, neg(sx)));
+        }
+        if e.bending != 0.0 {
+            (fx, fy) = per_lane(fx, fy, |l, f| {
+                let i = i0 + l;
+                let (ip, inx) = (e.prev[i] as usize, e.next[i] as usize);
+                let (ipp, inn) = (e.prev[ip] as usize, e.next[inx] as usize);
+                let x = [ipp, ip, i, inx, inn].map(|b| at(e.pos, b));
+                f + bending::force(x, e.bending)
+            });
+        }
+        // Drag: `−γ v`.
+        let g = _mm512_set1_pd(-e.drag);
+        fx = _mm512_add_pd(fx, _mm512_mul_pd(g, vxi));
+        fy = _mm512_add_pd(fy, _mm512_mul_pd(g, vyi));
+
+        // Friction tangent: `normalize_or_zero(s)`.
+        let (mut tx, mut ty) = (zero, zero);
+        if e.friction_on {
+            let rcp = _mm512_div_pd(
+                _mm512_set1_pd(1.0),
+                _mm512_sqrt_pd(_mm512_add_pd(_mm512_mul_pd(sx, sx), _mm512_mul_pd(sy, sy))),
+            );
+            let finite =
+                _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(rcp), _mm512_set1_pd(f64::INFINITY));
+            let ok = finite & _mm512_cmp_pd_mask::<_CMP_GT_OQ>(rcp, zero);
+            tx = keep(ok, _mm512_mul_pd(sx, rcp));
+            ty = keep(ok, _mm512_mul_pd(sy, rcp));
+        }
+
+        // Contacts, in row order: from the half list's pair forces, or
+        // computed row step by row step.
+        let (fcx, fcy) = if let Some(h) = &e.half {
+            let (fc, own) = half_contacts(e, h, i0, ti, (vxi, vyi), (tx, ty));
+            if own != 0 {
+                (fx, fy) = per_lane(fx, fy, |l, f| {
+                    if own & (1 << l) != 0 {
+                        own_ring(e, h, i0 + l, f)
+                    } else {
+                        f
+                    }
+                });
+            }
+            fc
+        } else {
+            row_contacts(
+                e,
+                i0,
+                beads,
+                ti,
+                (xi, yi),
+                (vxi, vyi),
+                (tx, ty),
+                (&mut fx, &mut fy),
+            )
+        };
         fx = _mm512_add_pd(fx, fcx);
         fy = _mm512_add_pd(fy, fcy);
         if e.walls {
@@ -463,5 +809,6 @@ pub(super) unsafe fn eight(
             _mm512_storeu_pd(v.as_mut_ptr(), a);
             _mm512_storeu_pd(v.as_mut_ptr().add(8), b);
         }
+        next_bond
     }
 }
