@@ -351,23 +351,31 @@ impl NeighbourList {
 /// half list), and for every row entry, in row order, where its pair is.
 ///
 /// Pair `p` is `(first[p], second[p])` with `first < second`; pairs come in
-/// order of `first`, then of `first`'s row. Bead `i`'s row entries are
-/// `entries[start[i] .. start[i + 1]]`, one per entry of [`NeighbourList::of`]
-/// in the same order: `p` where `i` is the pair's first bead, `p | PARTNER`
-/// where it is the second, and `j | SAME_RING` for a partner `j` of `i`'s own
-/// ring (those pairs are not in the half list). So a force loop can compute
-/// each pair once and still sum each bead's contacts in its row order.
+/// order of `first`, then of `first`'s row. Each row entry of
+/// [`NeighbourList::of`] has an entry here: `p` where the bead is the pair's
+/// first, `p | PARTNER` where it is the second, and `j | SAME_RING` for a
+/// partner `j` of the bead's own ring (those pairs are not in the half
+/// list). So a force loop can compute each pair once and still sum each
+/// bead's contacts in its row order.
+///
+/// The entries are stored by groups of eight beads (`8g .. 8g + 8`), as the
+/// eight-lane loop reads them: group `g` holds `steps` rows of eight, row
+/// `t` the `t`-th entry of each bead in lane order, [`NO_ENTRY`] past a
+/// bead's last; `steps` is the longest row of the group.
 #[derive(Debug, Clone, Default)]
 pub struct HalfList {
     first: Vec<u32>,
     second: Vec<u32>,
     /// First pair of each bead (`n + 1` entries; during the build).
     pair_start: Vec<u32>,
-    start: Vec<u32>,
+    /// Start of each group's entries (`⌈n/8⌉ + 1` values).
+    group_start: Vec<u32>,
     entries: Vec<u32>,
     built: bool,
 }
 
+/// [`HalfList`] entry: no entry (past the end of a bead's row).
+pub const NO_ENTRY: u32 = u32::MAX;
 /// [`HalfList`] entry flag: the bead is its pair's second bead.
 pub const PARTNER: u32 = 1 << 30;
 /// [`HalfList`] entry flag: the entry is a bead of the same ring (its index
@@ -403,15 +411,21 @@ impl HalfList {
         (&self.first, &self.second)
     }
 
-    /// Bead `i`'s row entries (see the type's documentation).
-    #[inline]
-    pub fn entries(&self, i: usize) -> &[u32] {
-        &self.entries[self.start[i] as usize..self.start[i + 1] as usize]
+    /// Bead `i`'s row entries, in row order (see the type's documentation).
+    pub fn entries(&self, i: usize) -> impl Iterator<Item = u32> + '_ {
+        let (g, lane) = (i / 8, i % 8);
+        let group = &self.entries[self.group_start[g] as usize..self.group_start[g + 1] as usize];
+        group
+            .chunks_exact(8)
+            .map(move |row| row[lane])
+            .take_while(|&e| e != NO_ENTRY)
     }
 
-    /// The raw entries: every bead's start (`n + 1` values) and the entries.
-    pub fn raw_entries(&self) -> (&[u32], &[u32]) {
-        (&self.start, &self.entries)
+    /// Group `g`'s entries: `steps × 8` values, row `t` the `t`-th entry
+    /// of the beads `8g .. 8g + 8` (see the type's documentation).
+    #[inline]
+    pub fn group(&self, g: usize) -> &[u32] {
+        &self.entries[self.group_start[g] as usize..self.group_start[g + 1] as usize]
     }
 
     /// Builds the half list of `nl`'s rows (complete, so symmetric: `j` is
@@ -420,45 +434,56 @@ impl HalfList {
     /// unbuilt.
     fn build(&mut self, nl: &NeighbourList, bead_cell: &[u32]) {
         let n = nl.count.len();
-        let entries: usize = nl.count.iter().map(|&c| c as usize).sum();
+        let groups = n.div_ceil(8);
+        let (list, count, stride) = (&nl.list, &nl.count, nl.stride);
+        let steps = |g: usize| {
+            count[8 * g..(8 * g + 8).min(n)]
+                .iter()
+                .max()
+                .map_or(0, |&c| c)
+        };
+        let entries: usize = (0..groups).map(|g| 8 * steps(g) as usize).sum();
         self.built = false;
         if nl.scalar || !RowFill::lanes_available(n) || n.max(entries) >= ENTRY_INDEX as usize {
             return;
         }
-        let (list, count, stride) = (&nl.list, &nl.count, nl.stride);
         let row = |i: usize| &list[i * stride..i * stride + count[i] as usize];
         // Whether `j` in `i`'s row makes a pair with `i` first.
         let leads = |i: usize, j: u32| j as usize > i && bead_cell[j as usize] != bead_cell[i];
         self.pair_start.resize(n + 1, 0);
-        self.start.resize(n + 1, 0);
         self.pair_start[1..]
             .par_iter_mut()
             .enumerate()
             .for_each(|(i, c)| *c = row(i).iter().filter(|&&j| leads(i, j)).count() as u32);
-        for (i, &c) in count.iter().enumerate() {
+        for i in 0..n {
             self.pair_start[i + 1] += self.pair_start[i];
-            self.start[i + 1] = self.start[i] + c;
+        }
+        self.group_start.resize(groups + 1, 0);
+        for g in 0..groups {
+            self.group_start[g + 1] = self.group_start[g] + 8 * steps(g);
         }
         let pairs = self.pair_start[n] as usize;
         self.first.resize(pairs, 0);
         self.second.resize(pairs, 0);
-        self.entries.resize(entries, 0);
+        self.entries.clear();
+        self.entries.resize(entries, NO_ENTRY);
         let (first, second, out) = (
             Disjoint(self.first.as_mut_ptr()),
             Disjoint(self.second.as_mut_ptr()),
             Disjoint(self.entries.as_mut_ptr()),
         );
-        let (pair_start, start) = (&self.pair_start, &self.start);
+        let (pair_start, group_start) = (&self.pair_start, &self.group_start);
         let complete = (0..n).into_par_iter().with_min_len(256).all(|i| {
             let mut p = pair_start[i] as usize;
             let mut found_all = true;
-            for (e, &j) in (start[i] as usize..).zip(row(i)) {
+            let at = group_start[i / 8] as usize + i % 8;
+            for (t, &j) in row(i).iter().enumerate() {
                 let entry = if bead_cell[j as usize] == bead_cell[i] {
                     j | SAME_RING
                 } else if j as usize > i {
                     // SAFETY: bead `i` alone writes pairs
-                    // `pair_start[i] .. pair_start[i + 1]` and entries
-                    // `start[i] .. start[i + 1]`, all within the buffers.
+                    // `pair_start[i] .. pair_start[i + 1]` and the entries of
+                    // lane `i % 8` of its group, all within the buffers.
                     unsafe {
                         first.write(p, i as u32);
                         second.write(p, j);
@@ -476,7 +501,7 @@ impl HalfList {
                     (pair_start[ju] + rank.unwrap_or(0) as u32) | PARTNER
                 };
                 // SAFETY: as above.
-                unsafe { out.write(e, entry) };
+                unsafe { out.write(at + 8 * t, entry) };
             }
             found_all
         });
@@ -769,8 +794,8 @@ mod tests {
             let mut named = vec![0u8; first.len()];
             let (mut same, mut expected) = (0, 0);
             for i in 0..t.n_beads() {
-                assert_eq!(h.entries(i).len(), nl.of(i).len());
-                for (&j, &en) in nl.of(i).iter().zip(h.entries(i)) {
+                assert_eq!(h.entries(i).count(), nl.of(i).len());
+                for (&j, en) in nl.of(i).iter().zip(h.entries(i)) {
                     if t.bead_cell[i] == t.bead_cell[j as usize] {
                         assert_eq!(en, j | SAME_RING);
                         same += 1;

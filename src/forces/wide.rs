@@ -16,7 +16,7 @@
 use super::{bending, bonds, contact, noise, walls};
 use crate::avx512::{gather_xy, min_image};
 use crate::model::{Domain, Model};
-use crate::neighbours::{ENTRY_INDEX, HalfList, PARTNER, SAME_RING};
+use crate::neighbours::{ENTRY_INDEX, HalfList, NO_ENTRY, PARTNER, SAME_RING};
 use glam::DVec2;
 use std::arch::x86_64::*;
 
@@ -349,11 +349,11 @@ pub(super) unsafe fn pair_forces(
 }
 
 /// The contacts of the beads `i0 .. i0 + 8` summed in row order from the
-/// half list's pair forces, row step by row step (each lane one bead's
-/// `t`-th entry): the first bead's force, negated for the second (an exact
-/// negation; a `±0` beyond the range leaves the sum as it is, as skipping
-/// the pair does), with friction after each pair in range as the row loop
-/// adds it. Returns the sums and the lanes whose rows hold pairs of their
+/// half list's pair forces, one row of the group's entries at a time (each
+/// lane one bead's `t`-th entry): the first bead's force, negated for the
+/// second (an exact negation; a `±0` beyond the range leaves the sum as it
+/// is, as skipping the pair does), with friction after each pair in range
+/// as the row loop adds it. Returns the sums and the lanes whose rows hold pairs of their
 /// own ring ([`own_ring`] adds those).
 ///
 /// # Safety
@@ -369,19 +369,13 @@ unsafe fn half_contacts(
     (vxi, vyi): (__m512d, __m512d),
     (tx, ty): (__m512d, __m512d),
 ) -> ((__m512d, __m512d), __mmask8) {
-    let (start, entries) = h.list.raw_entries();
+    assert!(i0 % 8 == 0);
+    let group = h.list.group(i0 / 8);
     let (first, second) = h.list.pairs();
-    assert!(start.len() > i0 + 8);
-    // SAFETY: the loads read `start[i0 .. i0 + 9]`; gathered entries,
-    // pairs, beads and types are in range by the caller's contract.
+    // SAFETY: the loads read the group's rows of eight; gathered pairs,
+    // beads and types are in range by the caller's contract.
     unsafe {
         let zero = _mm512_setzero_pd();
-        let s0 = _mm256_loadu_si256(start.as_ptr().add(i0) as *const __m256i);
-        let s1 = _mm256_loadu_si256(start.as_ptr().add(i0 + 1) as *const __m256i);
-        let count = _mm256_sub_epi32(s1, s0);
-        let mut counts = [0u32; 8];
-        _mm256_storeu_si256(counts.as_mut_ptr() as *mut __m256i, count);
-        let longest = counts.iter().copied().max().unwrap_or(0);
         let row_law = _mm256_mullo_epi32(ti, _mm256_set1_epi32(e.nt as i32));
         let small = e.friction8.map(|f| _mm512_loadu_pd(f.as_ptr()));
         let (same_bit, partner_bit) = (
@@ -390,15 +384,9 @@ unsafe fn half_contacts(
         );
         let sign = _mm512_set1_epi64(i64::MIN);
         let (mut fcx, mut fcy, mut own) = (zero, zero, 0);
-        for t in 0..longest {
-            let tv = _mm256_set1_epi32(t as i32);
-            let valid = _mm256_cmpgt_epu32_mask(count, tv);
-            let en = _mm256_mmask_i32gather_epi32::<4>(
-                _mm256_setzero_si256(),
-                valid,
-                _mm256_add_epi32(s0, tv),
-                entries.as_ptr() as *const i32,
-            );
+        for row in group.chunks_exact(8) {
+            let en = _mm256_loadu_si256(row.as_ptr() as *const __m256i);
+            let valid = _mm256_cmpneq_epi32_mask(en, _mm256_set1_epi32(NO_ENTRY as i32));
             let same = valid & _mm256_test_epi32_mask(en, same_bit);
             own |= same;
             let pair = valid & !same;
@@ -466,7 +454,7 @@ fn own_ring(e: &Eight, h: &Half, i: usize, mut f: DVec2) -> DVec2 {
         adhesion_range: 0.0,
     };
     let xi = at(e.pos, i);
-    for &en in h.list.entries(i) {
+    for en in h.list.entries(i) {
         if en & SAME_RING != 0 {
             let d = e.domain.delta(xi, at(e.pos, (en & ENTRY_INDEX) as usize));
             let r2 = d.length_squared();
