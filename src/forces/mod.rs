@@ -261,6 +261,7 @@ fn kernel(
         friction: &model.friction,
         adhesion8: wide::small_table(&model.adhesion),
         friction8: wide::small_table(&model.friction),
+        type_params8: wide::small_type_params(&model.types),
         nt,
         repulsion_stiffness: model.repulsion_stiffness,
         repulsion_range: model.repulsion_range,

@@ -45,6 +45,9 @@ pub(super) struct Eight<'a> {
     /// ([`small_table`]).
     pub adhesion8: Option<[f64; 8]>,
     pub friction8: Option<[f64; 8]>,
+    /// Each type's stiffness, rest length and pressure, zero-padded to one
+    /// register each, when there are at most 8 types.
+    pub type_params8: Option<[[f64; 8]; 3]>,
     /// Number of types.
     pub nt: usize,
     pub repulsion_stiffness: f64,
@@ -195,6 +198,18 @@ pub(super) fn small_table(t: &[f64]) -> Option<[f64; 8]> {
     (t.len() <= 8).then(|| {
         let mut a = [0.0f64; 8];
         a[..t.len()].copy_from_slice(t);
+        a
+    })
+}
+
+/// Each type's stiffness, rest length and pressure, zero-padded to 8 (for
+/// one register each), for at most 8 types; `None` for more.
+pub(super) fn small_type_params(types: &[crate::model::TypeParams]) -> Option<[[f64; 8]; 3]> {
+    (types.len() <= 8).then(|| {
+        let mut a = [[0.0f64; 8]; 3];
+        for (t, tp) in types.iter().enumerate() {
+            (a[0][t], a[1][t], a[2][t]) = (tp.stiffness, tp.rest_length, tp.pressure);
+        }
         a
     })
 }
@@ -369,7 +384,7 @@ unsafe fn half_contacts(
     (vxi, vyi): (__m512d, __m512d),
     (tx, ty): (__m512d, __m512d),
 ) -> ((__m512d, __m512d), __mmask8) {
-    assert!(i0 % 8 == 0);
+    assert!(i0.is_multiple_of(8));
     let group = h.list.group(i0 / 8);
     let (first, second) = h.list.pairs();
     // SAFETY: the loads read the group's rows of eight; gathered pairs,
@@ -625,13 +640,24 @@ pub(super) unsafe fn eight(
         );
         let (xp, yp) = neighbours_along(e.pos, i0, -1, prev, beads);
         let (xn, yn) = neighbours_along(e.pos, i0, 1, next, beads);
-        let (mut kt, mut lt, mut pt) = ([0.0f64; 8], [0.0f64; 8], [0.0f64; 8]);
-        for l in 0..8 {
-            let tp = &e.types[e.bead_type[i0 + l] as usize];
-            (kt[l], lt[l], pt[l]) = (tp.stiffness, tp.rest_length, tp.pressure);
-        }
-        let k = _mm512_loadu_pd(kt.as_ptr());
-        let l0 = _mm512_loadu_pd(lt.as_ptr());
+        // Each bead's type's K, l0 and P: a permutation of the per-type
+        // registers for up to 8 types, else read lane by lane.
+        let (k, l0, pressure) = match &e.type_params8 {
+            Some([k, l0, p]) => {
+                let t = _mm512_cvtepu32_epi64(ti);
+                let pick = |v: &[f64; 8]| _mm512_permutexvar_pd(t, _mm512_loadu_pd(v.as_ptr()));
+                (pick(k), pick(l0), pick(p))
+            }
+            None => {
+                let (mut kt, mut lt, mut pt) = ([0.0f64; 8], [0.0f64; 8], [0.0f64; 8]);
+                for l in 0..8 {
+                    let tp = &e.types[e.bead_type[i0 + l] as usize];
+                    (kt[l], lt[l], pt[l]) = (tp.stiffness, tp.rest_length, tp.pressure);
+                }
+                let load = |v: &[f64; 8]| _mm512_loadu_pd(v.as_ptr());
+                (load(&kt), load(&lt), load(&pt))
+            }
+        };
 
         // Bonds: `spring_force_pair(xp − xi, xn − xi, K, l0)`, each bond
         // computed once. Bead `i`'s bond to its prev is the negation of its
@@ -707,7 +733,7 @@ pub(super) unsafe fn eight(
         // Pressure: `0.5 P (s_y, −s_x)` with `s = x_next − x_prev`.
         let (sx, sy) = (_mm512_sub_pd(xn, xp), _mm512_sub_pd(yn, yp));
         if e.pressure_on {
-            let hp = _mm512_mul_pd(_mm512_set1_pd(0.5), _mm512_loadu_pd(pt.as_ptr()));
+            let hp = _mm512_mul_pd(_mm512_set1_pd(0.5), pressure);
             fx = _mm512_add_pd(fx, _mm512_mul_pd(hp, sy));
             fy = _mm512_add_pd(fy, _mm512_mul_pd(hp, neg(sx)));
         }
