@@ -202,7 +202,9 @@ impl NeighbourList {
     /// An empty list with the given skin.
     pub fn new(skin: f64) -> Self {
         NeighbourList {
-            stride: 8,
+            // Rows of a confluent tissue hold 2–3 beads; a longer one makes
+            // the first build refill with a stride that fits.
+            stride: 4,
             skin,
             ..Default::default()
         }
@@ -366,8 +368,8 @@ impl NeighbourList {
 pub struct HalfList {
     first: Vec<u32>,
     second: Vec<u32>,
-    /// First pair of each bead (`n + 1` entries; during the build).
-    pair_start: Vec<u32>,
+    /// First pair of each group of eight beads (`⌈n/8⌉ + 1` values).
+    group_pairs: Vec<u32>,
     /// Start of each group's entries (`⌈n/8⌉ + 1` values).
     group_start: Vec<u32>,
     entries: Vec<u32>,
@@ -450,19 +452,23 @@ impl HalfList {
         let row = |i: usize| &list[i * stride..i * stride + count[i] as usize];
         // Whether `j` in `i`'s row makes a pair with `i` first.
         let leads = |i: usize, j: u32| j as usize > i && bead_cell[j as usize] != bead_cell[i];
-        self.pair_start.resize(n + 1, 0);
-        self.pair_start[1..]
+        // The pairs each bead leads, counted by groups of eight: the first
+        // pair of bead `i` is its group's first plus the pairs the beads
+        // before it in the group lead.
+        let leads_in = |i: usize| row(i).iter().filter(|&&j| leads(i, j)).count() as u32;
+        self.group_pairs.resize(groups + 1, 0);
+        self.group_pairs[1..]
             .par_iter_mut()
             .enumerate()
-            .for_each(|(i, c)| *c = row(i).iter().filter(|&&j| leads(i, j)).count() as u32);
-        for i in 0..n {
-            self.pair_start[i + 1] += self.pair_start[i];
+            .for_each(|(g, c)| *c = (8 * g..(8 * g + 8).min(n)).map(leads_in).sum());
+        for g in 0..groups {
+            self.group_pairs[g + 1] += self.group_pairs[g];
         }
         self.group_start.resize(groups + 1, 0);
         for g in 0..groups {
             self.group_start[g + 1] = self.group_start[g] + 8 * steps(g);
         }
-        let pairs = self.pair_start[n] as usize;
+        let pairs = self.group_pairs[groups] as usize;
         self.first.resize(pairs, 0);
         self.second.resize(pairs, 0);
         self.entries.clear();
@@ -472,17 +478,19 @@ impl HalfList {
             Disjoint(self.second.as_mut_ptr()),
             Disjoint(self.entries.as_mut_ptr()),
         );
-        let (pair_start, group_start) = (&self.pair_start, &self.group_start);
+        let (group_pairs, group_start) = (&self.group_pairs, &self.group_start);
+        let pair_start =
+            |i: usize| group_pairs[i / 8] + (8 * (i / 8)..i).map(leads_in).sum::<u32>();
         let complete = (0..n).into_par_iter().with_min_len(256).all(|i| {
-            let mut p = pair_start[i] as usize;
+            let mut p = pair_start(i) as usize;
             let mut found_all = true;
             let at = group_start[i / 8] as usize + i % 8;
             for (t, &j) in row(i).iter().enumerate() {
                 let entry = if bead_cell[j as usize] == bead_cell[i] {
                     j | SAME_RING
                 } else if j as usize > i {
-                    // SAFETY: bead `i` alone writes pairs
-                    // `pair_start[i] .. pair_start[i + 1]` and the entries of
+                    // SAFETY: bead `i` alone writes its own pairs (from
+                    // `pair_start(i)`, as many as it leads) and the entries of
                     // lane `i % 8` of its group, all within the buffers.
                     unsafe {
                         first.write(p, i as u32);
@@ -498,7 +506,7 @@ impl HalfList {
                         .filter(|&&k| leads(ju, k))
                         .position(|&k| k as usize == i);
                     found_all &= rank.is_some();
-                    (pair_start[ju] + rank.unwrap_or(0) as u32) | PARTNER
+                    (pair_start(ju) + rank.unwrap_or(0) as u32) | PARTNER
                 };
                 // SAFETY: as above.
                 unsafe { out.write(at + 8 * t, entry) };
