@@ -368,8 +368,10 @@ impl NeighbourList {
 pub struct HalfList {
     first: Vec<u32>,
     second: Vec<u32>,
-    /// First pair of each group of eight beads (`⌈n/8⌉ + 1` values).
+    /// First pair of each group of eight beads (`⌈n/8⌉ + 1` values), and
+    /// of each bead counted from its group's first.
     group_pairs: Vec<u32>,
+    lead_offset: Vec<u16>,
     /// Start of each group's entries (`⌈n/8⌉ + 1` values).
     group_start: Vec<u32>,
     entries: Vec<u32>,
@@ -454,13 +456,26 @@ impl HalfList {
         let leads = |i: usize, j: u32| j as usize > i && bead_cell[j as usize] != bead_cell[i];
         // The pairs each bead leads, counted by groups of eight: the first
         // pair of bead `i` is its group's first plus the pairs the beads
-        // before it in the group lead.
+        // before it in the group lead (`lead_offset[i]`).
         let leads_in = |i: usize| row(i).iter().filter(|&&j| leads(i, j)).count() as u32;
         self.group_pairs.resize(groups + 1, 0);
-        self.group_pairs[1..]
+        self.lead_offset.resize(n, 0);
+        let fits = self.group_pairs[1..]
             .par_iter_mut()
+            .zip(self.lead_offset.par_chunks_mut(8))
             .enumerate()
-            .for_each(|(g, c)| *c = (8 * g..(8 * g + 8).min(n)).map(leads_in).sum());
+            .all(|(g, (c, offsets))| {
+                let mut k = 0u32;
+                for (l, o) in offsets.iter_mut().enumerate() {
+                    *o = k as u16;
+                    k += leads_in(8 * g + l);
+                }
+                *c = k;
+                k <= u16::MAX as u32
+            });
+        if !fits {
+            return;
+        }
         for g in 0..groups {
             self.group_pairs[g + 1] += self.group_pairs[g];
         }
@@ -479,40 +494,46 @@ impl HalfList {
             Disjoint(self.entries.as_mut_ptr()),
         );
         let (group_pairs, group_start) = (&self.group_pairs, &self.group_start);
-        let pair_start =
-            |i: usize| group_pairs[i / 8] + (8 * (i / 8)..i).map(leads_in).sum::<u32>();
+        let lead_offset = &self.lead_offset;
+        let at = |i: usize| group_start[i / 8] as usize + i % 8;
+        // Each bead writes its own entries but those of the pairs it is
+        // second in, and, for each pair it leads, the partner's entry.
         let complete = (0..n).into_par_iter().with_min_len(256).all(|i| {
-            let mut p = pair_start(i) as usize;
+            let mut p = (group_pairs[i / 8] + lead_offset[i] as u32) as usize;
             let mut found_all = true;
-            let at = group_start[i / 8] as usize + i % 8;
             for (t, &j) in row(i).iter().enumerate() {
-                let entry = if bead_cell[j as usize] == bead_cell[i] {
-                    j | SAME_RING
-                } else if j as usize > i {
-                    // SAFETY: bead `i` alone writes its own pairs (from
-                    // `pair_start(i)`, as many as it leads) and the entries of
-                    // lane `i % 8` of its group, all within the buffers.
+                let ju = j as usize;
+                if bead_cell[ju] == bead_cell[i] {
+                    // SAFETY: entry `t` of bead `i` is written by `i` alone;
+                    // every index is within the buffers.
+                    unsafe { out.write(at(i) + 8 * t, j | SAME_RING) };
+                } else if ju > i {
+                    // Bead `i` in `j`'s row (the rows are symmetric).
+                    let back = row(ju).iter().position(|&k| k as usize == i);
+                    found_all &= back.is_some();
+                    // SAFETY: pair `p` is bead `i`'s own (from its first,
+                    // as many as it leads); entry `t` of bead `i` and entry
+                    // `back` of bead `j` (where `i` is `j`'s partner) are
+                    // written by `i` alone.
                     unsafe {
                         first.write(p, i as u32);
                         second.write(p, j);
+                        out.write(at(i) + 8 * t, p as u32);
+                        if let Some(back) = back {
+                            out.write(at(ju) + 8 * back, p as u32 | PARTNER);
+                        }
                     }
                     p += 1;
-                    (p - 1) as u32
-                } else {
-                    // The pair `(j, i)`: `i`'s rank among the beads `j` leads.
-                    let ju = j as usize;
-                    let rank = row(ju)
-                        .iter()
-                        .filter(|&&k| leads(ju, k))
-                        .position(|&k| k as usize == i);
-                    found_all &= rank.is_some();
-                    (pair_start(ju) + rank.unwrap_or(0) as u32) | PARTNER
-                };
-                // SAFETY: as above.
-                unsafe { out.write(at + 8 * t, entry) };
+                }
             }
             found_all
         });
+        // Symmetric rows leave no entry unwritten.
+        let complete = complete
+            && (0..n)
+                .into_par_iter()
+                .with_min_len(1024)
+                .all(|i| (0..count[i] as usize).all(|t| self.entries[at(i) + 8 * t] != NO_ENTRY));
         debug_assert!(complete, "the rows are not symmetric");
         self.built = complete;
     }
