@@ -397,7 +397,7 @@ fn kernel(
 }
 
 /// Beads per parallel work item.
-const CHUNK: usize = 64;
+const CHUNK: usize = 512;
 
 /// Blocks of eight pairs per parallel work item of the pair forces.
 #[cfg(target_arch = "x86_64")]
