@@ -315,6 +315,10 @@ impl NeighbourList {
             rule,
             lanes: !self.scalar && RowFill::lanes_available(n),
         };
+        // The half list's per-bead count of the pairs each bead leads,
+        // taken while the row is in cache.
+        let half = fill.lanes;
+        self.half.lead_offset.resize(n, 0);
         loop {
             self.list.resize(n * self.stride, 0);
             let stride = self.stride;
@@ -323,9 +327,18 @@ impl NeighbourList {
                 .par_chunks_mut(stride)
                 .zip(self.count.par_iter_mut())
                 .enumerate()
-                .map(|(i, (row, count))| {
+                .zip(self.half.lead_offset.par_iter_mut())
+                .map(|((i, (row, count)), leads)| {
                     let k = fill.row(i, row);
                     *count = k.min(stride) as u32;
+                    if half {
+                        let ci = bead_cell[i];
+                        let led = row[..*count as usize]
+                            .iter()
+                            .filter(|&&j| j as usize > i && bead_cell[j as usize] != ci)
+                            .count();
+                        *leads = led.min(u16::MAX as usize) as u16;
+                    }
                     if k > stride { k } else { 0 }
                 })
                 .max()
@@ -452,23 +465,23 @@ impl HalfList {
             return;
         }
         let row = |i: usize| &list[i * stride..i * stride + count[i] as usize];
-        // Whether `j` in `i`'s row makes a pair with `i` first.
-        let leads = |i: usize, j: u32| j as usize > i && bead_cell[j as usize] != bead_cell[i];
-        // The pairs each bead leads, counted by groups of eight: the first
-        // pair of bead `i` is its group's first plus the pairs the beads
-        // before it in the group lead (`lead_offset[i]`).
-        let leads_in = |i: usize| row(i).iter().filter(|&&j| leads(i, j)).count() as u32;
+        // The pairs each bead leads (counted by the row fill), by groups of
+        // eight: the first pair of bead `i` is its group's first plus the
+        // pairs the beads before it in the group lead (`lead_offset[i]`,
+        // converted from the counts here).
+        if self.lead_offset.len() != n {
+            return;
+        }
         self.group_pairs.resize(groups + 1, 0);
-        self.lead_offset.resize(n, 0);
         let fits = self.group_pairs[1..]
             .par_iter_mut()
             .zip(self.lead_offset.par_chunks_mut(8))
-            .enumerate()
-            .all(|(g, (c, offsets))| {
+            .all(|(c, offsets)| {
                 let mut k = 0u32;
-                for (l, o) in offsets.iter_mut().enumerate() {
+                for o in offsets.iter_mut() {
+                    let led = *o as u32;
                     *o = k as u16;
-                    k += leads_in(8 * g + l);
+                    k += led;
                 }
                 *c = k;
                 k <= u16::MAX as u32
@@ -498,19 +511,20 @@ impl HalfList {
         let at = |i: usize| group_start[i / 8] as usize + i % 8;
         // Each bead writes its own entries but those of the pairs it is
         // second in, and, for each pair it leads, the partner's entry.
-        let complete = (0..n).into_par_iter().with_min_len(256).all(|i| {
+        let written = (0..n).into_par_iter().with_min_len(256).map(|i| {
             let mut p = (group_pairs[i / 8] + lead_offset[i] as u32) as usize;
-            let mut found_all = true;
+            let mut written = 0usize;
             for (t, &j) in row(i).iter().enumerate() {
                 let ju = j as usize;
                 if bead_cell[ju] == bead_cell[i] {
                     // SAFETY: entry `t` of bead `i` is written by `i` alone;
                     // every index is within the buffers.
                     unsafe { out.write(at(i) + 8 * t, j | SAME_RING) };
+                    written += 1;
                 } else if ju > i {
                     // Bead `i` in `j`'s row (the rows are symmetric).
                     let back = row(ju).iter().position(|&k| k as usize == i);
-                    found_all &= back.is_some();
+                    written += 1 + back.is_some() as usize;
                     // SAFETY: pair `p` is bead `i`'s own (from its first,
                     // as many as it leads); entry `t` of bead `i` and entry
                     // `back` of bead `j` (where `i` is `j`'s partner) are
@@ -526,14 +540,11 @@ impl HalfList {
                     p += 1;
                 }
             }
-            found_all
+            written
         });
-        // Symmetric rows leave no entry unwritten.
-        let complete = complete
-            && (0..n)
-                .into_par_iter()
-                .with_min_len(1024)
-                .all(|i| (0..count[i] as usize).all(|t| self.entries[at(i) + 8 * t] != NO_ENTRY));
+        // Every entry is written once, at most: all of them where the rows
+        // are symmetric.
+        let complete = written.sum::<usize>() == count.iter().map(|&c| c as usize).sum::<usize>();
         debug_assert!(complete, "the rows are not symmetric");
         self.built = complete;
     }
