@@ -94,8 +94,8 @@ impl CellGrid {
     /// bins adjacent in storage joined into one slice.
     #[inline]
     pub fn for_each_bin(&self, i: usize, mut f: impl FnMut(&[u32])) {
-        let b = self.bin_of[i] as usize;
-        let (bx, by) = ((b % self.nx) as i64, (b / self.nx) as i64);
+        let b = self.bin_of[i];
+        let (bx, by) = ((b % self.nx as u32) as i64, (b / self.nx as u32) as i64);
         let (nx, ny) = (self.nx as i64, self.ny as i64);
         // In a periodic box with fewer than 3 bins along an axis, the 3-bin
         // stencil would visit a bin twice: visit each distinct bin once.
@@ -137,7 +137,12 @@ fn stencil(b: i64, n: i64, periodic: bool) -> [Option<i64>; 3] {
     for d in -1..=1 {
         let mut c = b + d;
         if periodic {
-            c = c.rem_euclid(n);
+            // `b` is a bin, `d` ±1 or 0: one wrap at most (`rem_euclid`).
+            if c < 0 {
+                c += n;
+            } else if c >= n {
+                c -= n;
+            }
         } else if c < 0 || c >= n {
             continue;
         }
