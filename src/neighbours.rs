@@ -3,7 +3,10 @@
 //!
 //! The list is full (each pair appears in both beads' rows), so the force
 //! loop can gather: each bead sums its own forces in a fixed order, and the
-//! result does not depend on the number of threads. Rows are stored with a
+//! result does not depend on the number of threads. Where the CPU has
+//! AVX-512 a half list ([`HalfList`]) is built with the rows: each pair of
+//! beads of different rings once, and each row entry's place in it, so that
+//! the force loop computes each pair once and still sums in row order. Rows are stored with a
 //! fixed stride and grown on overflow, so a rebuild allocates nothing once
 //! the buffers have reached their size.
 

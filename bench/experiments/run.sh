@@ -8,6 +8,11 @@
 # Builds BASE and BASE + PATCH in git worktrees under ${WORK:-target/experiments}, then
 # runs `cedem bench ARGS` ROUNDS times for each, alternating, and prints the medians of
 # bead_steps_per_second (all terms, and without friction and pressure).
+#
+# PAIRED=1: runs the two at the same time instead, one thread each, pinned to cores 0
+# and 1 (swapped every round), and prints the median of the per-round ratios
+# variant / base. Both see the same phase of a noisy machine, so the ratio is much
+# steadier than alternating runs (±3% against ±20%); ARGS must not set --threads.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 patch=$(realpath "$1"); base=$2; shift 2
@@ -26,6 +31,22 @@ build() { # dir, with patch?
     echo "$d/target/release/cedem"
 }
 a=$(build base no); b=$(build variant yes)
+if [ "${PAIRED:-0}" = 1 ]; then
+    ratios=()
+    for r in $(seq "$rounds"); do
+        ca=$((r % 2)); cb=$((1 - ca))
+        taskset -c $ca "$a" bench "${args[@]}" --threads 1 > "$work/a.json" &
+        taskset -c $cb "$b" bench "${args[@]}" --threads 1 > "$work/b.json" &
+        wait
+        ratios+=("$(python3 -c 'import json,sys; a,b=(json.load(open(f)) for f in sys.argv[1:]); k="bead_steps_per_second"; print(b[k]/a[k], b["without_friction_pressure"][k]/a["without_friction_pressure"][k])' "$work/a.json" "$work/b.json")")
+    done
+    printf '%s\n' "${ratios[@]}" | python3 -c '
+import statistics, sys
+r = [tuple(map(float, l.split())) for l in sys.stdin]
+print("variant / base, run side by side: median %.3f (all terms), %.3f (no friction, no pressure), %d rounds: %s"
+      % (statistics.median(a for a, _ in r), statistics.median(b for _, b in r), len(r), " ".join("%.3f" % b for _, b in r)))'
+    exit 0
+fi
 out=$(mktemp)
 for _ in $(seq "$rounds"); do
     for bin in "$a" "$b"; do echo "$bin $("$bin" bench "${args[@]}")" >> "$out"; done

@@ -8,6 +8,14 @@
 //! eight_lanes_give_the_bits_of_the_scalar_loop`), while eight beads' square
 //! roots and divisions are in flight together instead of one.
 //!
+//! Where the neighbour list has its half list, the contacts of beads of
+//! different rings are computed once per pair, eight pairs to a register
+//! ([`pair_forces`]), and each bead's sum reads them in its row order,
+//! negated where it is the pair's second bead (an exact negation); each
+//! bond is computed once too, a bead's bond to its prev being its prev's
+//! bond to its next, negated. Elsewhere the rows are walked row step by row
+//! step ([`row_contacts`]).
+//!
 //! Bonds, pressure, drag, contacts, self-repulsion and friction are
 //! computed in the lanes; the optional bond damping, bending, walls and
 //! noise are added lane by lane with their scalar formulas, in their place
