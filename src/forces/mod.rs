@@ -283,6 +283,8 @@ fn kernel(
         }),
         half: None,
     };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = pairs;
     // Each pair of different rings computed once, where the half list is
     // built and the adhesion table symmetric (so the second bead's force
     // is the exact negation of the first's); the sums then read them.
@@ -404,6 +406,7 @@ const CHUNK: usize = 512;
 const PAIR_BLOCKS: usize = 64;
 
 /// Whether the `n × n` type-pair table `t` is symmetric, bit for bit.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 fn symmetric(t: &[f64], n: usize) -> bool {
     (0..n).all(|a| (0..n).all(|b| t[a * n + b].to_bits() == t[b * n + a].to_bits()))
 }
