@@ -336,16 +336,15 @@ impl NeighbourList {
                 .zip(self.count.par_iter_mut())
                 .enumerate()
                 .zip(self.half.lead_offset.par_iter_mut())
-                .map(|((i, (row, count)), leads)| {
+                .map(|((i, (row, count)), led)| {
                     let k = fill.row(i, row);
                     *count = k.min(stride) as u32;
                     if half {
-                        let ci = bead_cell[i];
-                        let led = row[..*count as usize]
+                        let n = row[..*count as usize]
                             .iter()
-                            .filter(|&&j| j as usize > i && bead_cell[j as usize] != ci)
+                            .filter(|&&j| leads(i, j, bead_cell))
                             .count();
-                        *leads = led.min(u16::MAX as usize) as u16;
+                        *led = n.min(u16::MAX as usize) as u16;
                     }
                     if k > stride { k } else { 0 }
                 })
@@ -358,7 +357,7 @@ impl NeighbourList {
             self.stride = overflow + overflow / 4 + 2;
         }
         let mut half = std::mem::take(&mut self.half);
-        half.build(self, bead_cell);
+        half.build(self, bead_cell, fill.lanes);
         self.half = half;
         self.rebuilds += 1;
     }
@@ -397,6 +396,13 @@ pub struct HalfList {
     group_start: Vec<u32>,
     entries: Vec<u32>,
     built: bool,
+}
+
+/// Whether the pair of bead `i` and its partner `j` is in the half list
+/// with `i` first: `j` is of another ring and above `i`.
+#[inline]
+fn leads(i: usize, j: u32, bead_cell: &[u32]) -> bool {
+    j as usize > i && bead_cell[j as usize] != bead_cell[i]
 }
 
 /// [`HalfList`] entry: no entry (past the end of a bead's row).
@@ -454,10 +460,11 @@ impl HalfList {
     }
 
     /// Builds the half list of `nl`'s rows (complete, so symmetric: `j` is
-    /// in `i`'s row exactly when `i` is in `j`'s), where the CPU has
-    /// AVX-512 and every index fits the entry bits; otherwise marks it
-    /// unbuilt.
-    fn build(&mut self, nl: &NeighbourList, bead_cell: &[u32]) {
+    /// in `i`'s row exactly when `i` is in `j`'s) from the pairs each bead
+    /// leads as the row fill counted them into `lead_offset` (`counted`:
+    /// where the fill ran in lanes, so where the CPU has AVX-512), if every
+    /// index fits the entry bits; otherwise marks it unbuilt.
+    fn build(&mut self, nl: &NeighbourList, bead_cell: &[u32], counted: bool) {
         let n = nl.count.len();
         let groups = n.div_ceil(8);
         let (list, count, stride) = (&nl.list, &nl.count, nl.stride);
@@ -469,7 +476,7 @@ impl HalfList {
         };
         let entries: usize = (0..groups).map(|g| 8 * steps(g) as usize).sum();
         self.built = false;
-        if nl.scalar || !RowFill::lanes_available(n) || n.max(entries) >= ENTRY_INDEX as usize {
+        if !counted || n.max(entries) >= ENTRY_INDEX as usize {
             return;
         }
         let row = |i: usize| &list[i * stride..i * stride + count[i] as usize];
@@ -477,9 +484,6 @@ impl HalfList {
         // eight: the first pair of bead `i` is its group's first plus the
         // pairs the beads before it in the group lead (`lead_offset[i]`,
         // converted from the counts here).
-        if self.lead_offset.len() != n {
-            return;
-        }
         self.group_pairs.resize(groups + 1, 0);
         let fits = self.group_pairs[1..]
             .par_iter_mut()
@@ -529,7 +533,7 @@ impl HalfList {
                     // every index is within the buffers.
                     unsafe { out.write(at(i) + 8 * t, j | SAME_RING) };
                     written += 1;
-                } else if ju > i {
+                } else if leads(i, j, bead_cell) {
                     // Bead `i` in `j`'s row (the rows are symmetric).
                     let back = row(ju).iter().position(|&k| k as usize == i);
                     written += 1 + back.is_some() as usize;

@@ -17,6 +17,18 @@ pub struct ContactLaw {
     pub adhesion_range: f64,
 }
 
+impl ContactLaw {
+    /// The law between beads of one ring (self-repulsion): repulsion only.
+    pub fn own_ring(repulsion_stiffness: f64, repulsion_range: f64) -> ContactLaw {
+        ContactLaw {
+            repulsion_stiffness,
+            repulsion_range,
+            adhesion_stiffness: 0.0,
+            adhesion_range: 0.0,
+        }
+    }
+}
+
 /// Radial force magnitude (positive = repulsive) at distance `r`:
 /// `k_R (r_R − r)[r < r_R] − k_A (r_A − r)[r < r_A]`.
 #[inline]

@@ -157,12 +157,7 @@ fn kernel(
     let domain = model.domain;
     let rc2 = model.contact_range().powi(2);
     let rr2 = model.repulsion_range.powi(2);
-    let self_law = ContactLaw {
-        repulsion_stiffness: model.repulsion_stiffness,
-        repulsion_range: model.repulsion_range,
-        adhesion_stiffness: 0.0,
-        adhesion_range: 0.0,
-    };
+    let self_law = ContactLaw::own_ring(model.repulsion_stiffness, model.repulsion_range);
     let noise_amp = noise::amplitude(model.drag, model.noise_temperature, model.dt);
     let walls = domain.kind == DomainKind::Walls;
     let friction_on = friction_active(model, terms);
@@ -472,12 +467,7 @@ pub fn potential_energy(tissue: &Tissue, model: &Model, nl: &NeighbourList) -> f
                 if ring_distance(i, j, (rg.end - rg.start) as usize) <= 2 {
                     continue;
                 }
-                ContactLaw {
-                    repulsion_stiffness: model.repulsion_stiffness,
-                    repulsion_range: model.repulsion_range,
-                    adhesion_stiffness: 0.0,
-                    adhesion_range: 0.0,
-                }
+                ContactLaw::own_ring(model.repulsion_stiffness, model.repulsion_range)
             } else {
                 ContactLaw {
                     repulsion_stiffness: model.repulsion_stiffness,

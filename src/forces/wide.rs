@@ -470,12 +470,7 @@ unsafe fn half_contacts(
 /// The self-repulsion of bead `i` from the beads of its own ring in its
 /// row, in row order, added to `f` (the row loop's same-ring lanes).
 fn own_ring(e: &Eight, h: &Half, i: usize, mut f: DVec2) -> DVec2 {
-    let law = contact::ContactLaw {
-        repulsion_stiffness: e.repulsion_stiffness,
-        repulsion_range: e.repulsion_range,
-        adhesion_stiffness: 0.0,
-        adhesion_range: 0.0,
-    };
+    let law = contact::ContactLaw::own_ring(e.repulsion_stiffness, e.repulsion_range);
     let xi = at(e.pos, i);
     for en in h.list.entries(i) {
         if en & SAME_RING != 0 {
