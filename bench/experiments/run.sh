@@ -5,6 +5,9 @@
 #   bench/experiments/run.sh PATCH BASE [ROUNDS] [-- BENCH ARGS]
 #   bench/experiments/run.sh bench/experiments/packed-pairs.patch 581b4f5 6 -- --beads 100000 --steps 200 --threads 1
 #
+# PATCH may also be a commit (the variant is that commit: two versions of cedem) or `-`
+# (the variant is BASE itself: how far the method's ratio strays from 1).
+#
 # Builds BASE and BASE + PATCH in git worktrees under ${WORK:-target/experiments}, then
 # runs `cedem bench ARGS` ROUNDS times for each, alternating, and prints the medians of
 # bead_steps_per_second (all terms, and without friction and pressure).
@@ -15,22 +18,26 @@
 # steadier than alternating runs (±3% against ±20%); ARGS must not set --threads.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-patch=$(realpath "$1"); base=$2; shift 2
+variant=$1; base=$2; shift 2
+patch=""; commit=$base
+if [ "$variant" = - ]; then :
+elif [ -f "$variant" ]; then patch=$(realpath "$variant")
+else commit=$(git rev-parse --verify "$variant^{commit}"); fi
 rounds=5
 if [ $# -gt 0 ] && [ "$1" != "--" ]; then rounds=$1; shift; fi
 [ "${1:-}" = "--" ] && shift
 args=("$@"); [ ${#args[@]} -gt 0 ] || args=(--beads 100000 --steps 200 --threads 1)
 work=${WORK:-target/experiments}
 mkdir -p "$work"
-build() { # dir, with patch?
+build() { # dir, commit, patch (or empty)
     local d=$work/$1
-    [ -d "$d" ] || git worktree add -q --detach "$d" "$base"
-    git -C "$d" checkout -q --force "$base"
-    [ "$2" = yes ] && git -C "$d" apply "$patch"
+    [ -d "$d" ] || git worktree add -q --detach "$d" "$2"
+    git -C "$d" checkout -q --force "$2"
+    if [ -n "$3" ]; then git -C "$d" apply "$3"; fi
     (cd "$d" && cargo build --release --quiet)
     echo "$d/target/release/cedem"
 }
-a=$(build base no); b=$(build variant yes)
+a=$(build base "$base" ""); b=$(build variant "$commit" "$patch")
 if [ "${PAIRED:-0}" = 1 ]; then
     ratios=()
     for r in $(seq "$rounds"); do
