@@ -112,6 +112,80 @@ pub fn time_growth(sim: &mut Simulation, steps: u64) -> Result<Growth, String> {
     })
 }
 
+/// A growing tissue timed against the static step in turns
+/// ([`time_growth_in_turns`]).
+pub struct InTurns {
+    /// The growing tissue's timing.
+    pub growth: Growth,
+    /// The static step's timing, on `fixed`.
+    pub fixed_timing: Timing,
+    /// The growing tissue as it ends.
+    pub grown: Simulation,
+    /// The confluent tissue of the growing one's final size, as it ends.
+    pub fixed: Simulation,
+}
+
+/// Times `steps` steps of a growing tissue ([`growing_tissue`] of `beads`
+/// beads, seed 1, with `terms`) and as many of the static step on a
+/// confluent tissue at rest of the growing one's final bead count, taking
+/// turns of `turn` steps, so that both see the same phases of a machine
+/// whose speed drifts (timed one after the other, the ratio moved with the
+/// machine by ±15%). The final bead count comes from a first, untimed pass
+/// of the same growing run: one seed, the same trajectory.
+pub fn time_growth_in_turns(
+    base: &Scenario,
+    beads: usize,
+    steps: u64,
+    terms: crate::forces::Terms,
+    turn: u64,
+) -> Result<InTurns, String> {
+    let mut sizing = growing_tissue(base, beads, 1)?;
+    sizing.set_terms(terms);
+    for _ in 0..steps {
+        sizing.step().map_err(|e| e.to_string())?;
+    }
+    let final_beads = sizing.tissue.n_beads();
+    drop(sizing);
+    let mut fixed = confluent_tissue(base, final_beads, 1);
+    fixed.set_terms(terms);
+    time_steps(&mut fixed, 0, warmup_for(steps))?;
+    let mut sim = growing_tissue(base, beads, 1)?;
+    sim.set_terms(terms);
+    let start = sim.tissue.n_beads();
+    let (div0, reb0) = (sim.stats.divisions, sim.neighbours.rebuilds);
+    let (mut grow_seconds, mut fixed_seconds, mut bead_steps) = (0.0, 0.0, 0.0);
+    let mut done = 0;
+    while done < steps {
+        let k = turn.max(1).min(steps - done);
+        let t0 = Instant::now();
+        for _ in 0..k {
+            bead_steps += sim.tissue.n_beads() as f64;
+            sim.step().map_err(|e| e.to_string())?;
+        }
+        grow_seconds += t0.elapsed().as_secs_f64();
+        fixed_seconds += time_steps(&mut fixed, k, 0)?.seconds;
+        done += k;
+    }
+    let growth = Growth {
+        seconds: grow_seconds,
+        bead_steps_per_second: bead_steps / grow_seconds.max(1e-12),
+        beads: [start, sim.tissue.n_beads()],
+        divisions: sim.stats.divisions - div0,
+        rebuilds: sim.neighbours.rebuilds - reb0,
+    };
+    let fixed_timing = Timing {
+        seconds: fixed_seconds,
+        bead_steps_per_second: (fixed.tissue.n_beads() * steps as usize) as f64
+            / fixed_seconds.max(1e-12),
+    };
+    Ok(InTurns {
+        growth,
+        fixed_timing,
+        grown: sim,
+        fixed,
+    })
+}
+
 /// One timing.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Timing {

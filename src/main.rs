@@ -597,9 +597,12 @@ fn force_loop(sim: &cedem::simulation::Simulation) -> &'static str {
     }
 }
 
-/// Runs `cedem bench --growing`: a growing tissue, then the static step on
-/// a confluent tissue of the growing one's final size, then the grown
-/// tissue itself with division off.
+/// Steps of each turn of `cedem bench --growing`'s growing and static runs.
+const TURN: u64 = 50;
+
+/// Runs `cedem bench --growing`: a growing tissue and the static step on a
+/// confluent tissue of the growing one's final size, in turns of [`TURN`]
+/// steps, then the grown tissue itself with division off.
 fn bench_growing(
     base: &Scenario,
     beads: usize,
@@ -607,13 +610,11 @@ fn bench_growing(
     threads: usize,
     terms: cedem::forces::Terms,
 ) -> Result<String, String> {
-    use cedem::bench::{growing_tissue, time_confluent, time_growth, time_steps};
+    use cedem::bench::{time_growth_in_turns, time_steps};
     let pool = runner::pool(threads)?;
     pool.install(|| {
-        let mut sim = growing_tissue(base, beads, 1)?;
-        sim.set_terms(terms);
-        let growth = time_growth(&mut sim, steps)?;
-        let (fixed, stat) = time_confluent(base, growth.beads[1], steps, terms)?;
+        let run = time_growth_in_turns(base, beads, steps, terms, TURN)?;
+        let (growth, stat, fixed, mut sim) = (run.growth, run.fixed_timing, run.fixed, run.grown);
         // The grown tissue itself with division off: the same contacts and
         // motion, without the division checks, new rings and re-sorts.
         sim.steps_per_division = u64::MAX;
@@ -621,6 +622,7 @@ fn bench_growing(
         let line = serde_json::json!({
             "threads": rayon::current_num_threads(),
             "steps": steps,
+            "turn": TURN,
             "growing": growth,
             "static": { "beads": fixed.tissue.n_beads(), "bead_steps_per_second": stat.bead_steps_per_second },
             "growing_over_static": growth.bead_steps_per_second / stat.bead_steps_per_second,
