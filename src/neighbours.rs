@@ -96,8 +96,26 @@ impl CellGrid {
     /// (each bin once, in a fixed order; a bin's beads in index order),
     /// bins adjacent in storage joined into one slice.
     #[inline]
-    pub fn for_each_bin(&self, i: usize, mut f: impl FnMut(&[u32])) {
-        let b = self.bin_of[i];
+    pub fn for_each_bin(&self, i: usize, f: impl FnMut(&[u32])) {
+        self.for_each_bin_around(self.bin_of[i] as usize, f);
+    }
+
+    /// Number of bins.
+    pub fn bins(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// The beads of bin `b`, in index order.
+    #[inline]
+    pub fn beads_of(&self, b: usize) -> &[u32] {
+        &self.beads[self.start[b] as usize..self.start[b + 1] as usize]
+    }
+
+    /// [`CellGrid::for_each_bin`] for the beads of bin `b`: the bins around
+    /// it, in the same order, joined the same way.
+    #[inline]
+    pub fn for_each_bin_around(&self, b: usize, mut f: impl FnMut(&[u32])) {
+        let b = b as u32;
         let (bx, by) = ((b % self.nx as u32) as i64, (b / self.nx as u32) as i64);
         let (nx, ny) = (self.nx as i64, self.ny as i64);
         // In a periodic box with fewer than 3 bins along an axis, the 3-bin
@@ -323,33 +341,35 @@ impl NeighbourList {
             rule,
             lanes: !self.scalar && RowFill::lanes_available(n),
         };
-        // The half list's per-bead count of the pairs each bead leads,
-        // taken while the row is in cache.
-        let half = fill.lanes;
+        // The lanes' fill also counts the pairs each bead leads, for the
+        // half list, while the row is in registers.
         self.half.lead_offset.resize(n, 0);
         loop {
             self.list.resize(n * self.stride, 0);
             let stride = self.stride;
-            let overflow = self
-                .list
-                .par_chunks_mut(stride)
-                .zip(self.count.par_iter_mut())
-                .enumerate()
-                .zip(self.half.lead_offset.par_iter_mut())
-                .map(|((i, (row, count)), led)| {
-                    let k = fill.row(i, row);
-                    *count = k.min(stride) as u32;
-                    if half {
-                        let n = row[..*count as usize]
-                            .iter()
-                            .filter(|&&j| leads(i, j, bead_cell))
-                            .count();
-                        *led = n.min(u16::MAX as usize) as u16;
-                    }
-                    if k > stride { k } else { 0 }
-                })
-                .max()
-                .unwrap_or(0);
+            #[cfg(target_arch = "x86_64")]
+            let overflow = if fill.lanes {
+                let rows = wide::Rows {
+                    list: Disjoint(self.list.as_mut_ptr()),
+                    count: Disjoint(self.count.as_mut_ptr()),
+                    led: Disjoint(self.half.lead_offset.as_mut_ptr()),
+                    stride,
+                };
+                (0..self.grid.bins())
+                    .into_par_iter()
+                    .with_min_len(64)
+                    // SAFETY: `lanes` is set only where the CPU has
+                    // AVX-512F/VL and indices fit; the buffers hold `n`
+                    // rows, counts and counts of led pairs, and each bead
+                    // is in one bin, so each row is written by one worker.
+                    .map(|b| unsafe { wide::fill_bin(&fill, b, rows) })
+                    .max()
+                    .unwrap_or(0)
+            } else {
+                Self::fill_rows(&fill, &mut self.list, &mut self.count, stride)
+            };
+            #[cfg(not(target_arch = "x86_64"))]
+            let overflow = Self::fill_rows(&fill, &mut self.list, &mut self.count, stride);
             if overflow == 0 {
                 break;
             }
@@ -360,6 +380,24 @@ impl NeighbourList {
         half.build(self, bead_cell, fill.lanes);
         self.half = half;
         self.rebuilds += 1;
+    }
+
+    /// Fills the rows bead by bead (each worker a run of beads) at the
+    /// stride of `list`'s rows, with the counts; returns the longest row
+    /// beyond the stride (0 if none). The fill where lanes are not
+    /// available, and the reference the lanes' fill by bins is tested
+    /// against.
+    fn fill_rows(fill: &RowFill, list: &mut [u32], count: &mut [u32], stride: usize) -> usize {
+        list.par_chunks_mut(stride)
+            .zip(count.par_iter_mut())
+            .enumerate()
+            .map(|(i, (row, count))| {
+                let k = fill.scalar_row(i, row);
+                *count = k.min(stride) as u32;
+                if k > stride { k } else { 0 }
+            })
+            .max()
+            .unwrap_or(0)
     }
 
     /// The rows' pairs of beads of different rings, each once, where they
@@ -416,21 +454,26 @@ pub const SAME_RING: u32 = 1 << 31;
 pub const ENTRY_INDEX: u32 = PARTNER - 1;
 
 /// A pointer into a buffer that parallel workers fill at disjoint indices.
-#[derive(Clone, Copy)]
-struct Disjoint(*mut u32);
+struct Disjoint<T>(*mut T);
 // SAFETY: only used where every index is written by exactly one worker
-// (`HalfList::build`).
-unsafe impl Send for Disjoint {}
+// (`HalfList::build`, the rows' fill by bins).
+unsafe impl<T> Send for Disjoint<T> {}
 // SAFETY: as above.
-unsafe impl Sync for Disjoint {}
+unsafe impl<T> Sync for Disjoint<T> {}
+impl<T> Clone for Disjoint<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for Disjoint<T> {}
 
-impl Disjoint {
+impl<T> Disjoint<T> {
     /// Writes `v` at index `k`.
     ///
     /// # Safety
     /// `k` is within the buffer, and no other worker touches index `k`.
     #[inline]
-    unsafe fn write(&self, k: usize, v: u32) {
+    unsafe fn write(&self, k: usize, v: T) {
         // SAFETY: by the caller's contract.
         unsafe { *self.0.add(k) = v };
     }
@@ -523,8 +566,19 @@ impl HalfList {
         let at = |i: usize| group_start[i / 8] as usize + i % 8;
         // Each bead writes its own entries but those of the pairs it is
         // second in, and, for each pair it leads, the partner's entry.
+        // Bead `i`'s pairs: from its first to the next bead's first.
+        let pairs_of = |i: usize| {
+            let (g, from) = (i / 8, group_pairs[i / 8] + lead_offset[i] as u32);
+            let to = if i % 8 == 7 || i + 1 == n {
+                group_pairs[g + 1]
+            } else {
+                group_pairs[g] + lead_offset[i + 1] as u32
+            };
+            from as usize..to as usize
+        };
         let written = (0..n).into_par_iter().with_min_len(256).map(|i| {
-            let mut p = (group_pairs[i / 8] + lead_offset[i] as u32) as usize;
+            let own = pairs_of(i);
+            let mut p = own.start;
             let mut written = 0usize;
             for (t, &j) in row(i).iter().enumerate() {
                 let ju = j as usize;
@@ -534,11 +588,16 @@ impl HalfList {
                     unsafe { out.write(at(i) + 8 * t, j | SAME_RING) };
                     written += 1;
                 } else if leads(i, j, bead_cell) {
+                    if p == own.end {
+                        // More pairs than the fill counted: the counts are
+                        // wrong, and so would the list be. Leave it unbuilt.
+                        return None;
+                    }
                     // Bead `i` in `j`'s row (the rows are symmetric).
                     let back = row(ju).iter().position(|&k| k as usize == i);
                     written += 1 + back.is_some() as usize;
-                    // SAFETY: pair `p` is bead `i`'s own (from its first,
-                    // as many as it leads); entry `t` of bead `i` and entry
+                    // SAFETY: pair `p` is bead `i`'s own (in `own`, checked
+                    // above); entry `t` of bead `i` and entry
                     // `back` of bead `j` (where `i` is `j`'s partner) are
                     // written by `i` alone.
                     unsafe {
@@ -552,12 +611,16 @@ impl HalfList {
                     p += 1;
                 }
             }
-            written
+            (p == own.end).then_some(written)
         });
         // Every entry is written once, at most: all of them where the rows
-        // are symmetric.
-        let complete = written.sum::<usize>() == count.iter().map(|&c| c as usize).sum::<usize>();
-        debug_assert!(complete, "the rows are not symmetric");
+        // are symmetric and each bead led the pairs the fill counted.
+        let complete = written.sum::<Option<usize>>()
+            == Some(count.iter().map(|&c| c as usize).sum::<usize>());
+        debug_assert!(
+            complete,
+            "the rows are not symmetric, or the counts of led pairs wrong"
+        );
         self.built = complete;
     }
 }
@@ -587,20 +650,6 @@ impl RowFill<'_> {
             let _ = beads;
             false
         }
-    }
-
-    /// Fills bead `i`'s row (as many as fit) and returns how many partners
-    /// it has: sixteen candidates at a time where `lanes`, else bead by
-    /// bead, the same rows either way.
-    fn row(&self, i: usize, row: &mut [u32]) -> usize {
-        #[cfg(target_arch = "x86_64")]
-        if self.lanes {
-            // SAFETY: `lanes` is set only where the CPU has AVX-512F/VL and
-            // indices fit 32-bit gathers; the topology is consistent with
-            // `rings` and the grid is built on `pos`.
-            return unsafe { wide::fill_row(self, i, row) };
-        }
-        self.scalar_row(i, row)
     }
 
     /// Fills bead `i`'s row with its partners in `rule` (as many as fit)
@@ -650,100 +699,147 @@ impl RowFill<'_> {
 /// tested in lanes, and the kept ones stored in candidate order by a
 /// compress, so each row is the one the bead-by-bead fill writes
 /// (`tests::lanes_fill_the_same_rows`).
+///
+/// The rows are filled bin by bin ([`fill_bin`]): the beads of one bin
+/// share their candidates (the bins around it), so the candidates' indices
+/// and positions are copied once into contiguous arrays and each bead of
+/// the bin tests them with plain loads, where a bead-by-bead fill gathers
+/// the positions of every candidate for every bead.
 #[cfg(target_arch = "x86_64")]
 mod wide {
-    use super::RowFill;
+    use super::{Disjoint, RowFill};
     use crate::avx512::{gather_xy, min_image};
     use std::arch::x86_64::*;
+    use std::mem::MaybeUninit;
 
-    /// [`RowFill::scalar_row`], sixteen candidates at a time.
+    /// The row buffers the fill by bins writes: `stride` entries per bead,
+    /// the count of each bead's partners and of the pairs it leads.
+    #[derive(Clone, Copy)]
+    pub(super) struct Rows {
+        pub list: Disjoint<u32>,
+        pub count: Disjoint<u32>,
+        pub led: Disjoint<u16>,
+        pub stride: usize,
+    }
+
+    /// Bead `i`'s side of the test: its index, ring and position in lanes.
+    struct Bead {
+        iv: __m512i,
+        ring_start: __m512i,
+        ring_len: __m512i,
+        ring_end: __m512i,
+        xiv: __m512d,
+        yiv: __m512d,
+    }
+
+    impl Bead {
+        #[target_feature(enable = "avx512f,avx512vl")]
+        fn new(f: &RowFill, i: usize) -> Bead {
+            let ring = &f.rings[f.bead_cell[i] as usize];
+            let xi = f.pos[i];
+            Bead {
+                iv: _mm512_set1_epi32(i as i32),
+                ring_start: _mm512_set1_epi32(ring.start as i32),
+                ring_len: _mm512_set1_epi32((ring.end - ring.start) as i32),
+                ring_end: _mm512_set1_epi32(ring.end as i32),
+                xiv: _mm512_set1_pd(xi.x),
+                yiv: _mm512_set1_pd(xi.y),
+            }
+        }
+    }
+
+    /// Tests sixteen candidates `j` (the lanes of `valid`, in lane order)
+    /// against bead `b`, their positions given by `xy(half, lanes, j_half)`
+    /// eight lanes at a time; appends the kept ones to `row` from `k` (as
+    /// many as fit) and returns how many were kept and how many of those
+    /// bead `b` leads (of a ring after its own: [`super::leads`], rings
+    /// being contiguous ranges of beads).
+    #[target_feature(enable = "avx512f,avx512vl")]
+    #[inline]
+    fn test16(
+        f: &RowFill,
+        b: &Bead,
+        j: __m512i,
+        valid: __mmask16,
+        row: &mut [u32],
+        k: usize,
+        xy: impl Fn(usize, __mmask8, __m256i) -> (__m512d, __m512d),
+    ) -> (usize, usize) {
+        let mut keep = valid & _mm512_cmpneq_epi32_mask(j, b.iv);
+        let in_ring = _mm512_cmplt_epu32_mask(_mm512_sub_epi32(j, b.ring_start), b.ring_len);
+        let excluded = if f.rule.same_ring {
+            let diff = _mm512_abs_epi32(_mm512_sub_epi32(j, b.iv));
+            let rd = _mm512_min_epu32(diff, _mm512_sub_epi32(b.ring_len, diff));
+            in_ring & _mm512_cmple_epu32_mask(rd, _mm512_set1_epi32(2))
+        } else {
+            in_ring
+        };
+        keep &= !excluded;
+        let c2 = _mm512_set1_pd(f.rule.cutoff * f.rule.cutoff);
+        // Distances, eight lanes at a time.
+        let mut near: __mmask16 = 0;
+        for half in 0..2 {
+            let lanes = (keep >> (8 * half)) as __mmask8;
+            if lanes == 0 {
+                continue;
+            }
+            let jh = if half == 0 {
+                _mm512_castsi512_si256(j)
+            } else {
+                _mm512_extracti64x4_epi64::<1>(j)
+            };
+            let (xj, yj) = xy(half, lanes, jh);
+            let (dx, dy) = min_image(
+                f.domain,
+                lanes,
+                _mm512_sub_pd(b.xiv, xj),
+                _mm512_sub_pd(b.yiv, yj),
+            );
+            let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
+            let n8 = lanes & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, c2);
+            near |= (n8 as __mmask16) << (8 * half);
+        }
+        let found = near.count_ones() as usize;
+        let led = (near & _mm512_cmpge_epu32_mask(j, b.ring_end)).count_ones() as usize;
+        if k + found <= row.len() {
+            // SAFETY: `found` values from `k` fit in the row.
+            unsafe {
+                _mm512_mask_compressstoreu_epi32(row.as_mut_ptr().add(k) as *mut i32, near, j)
+            };
+        } else {
+            // The row overflows: keep what fits, count the rest.
+            let mut js = [0u32; 16];
+            // SAFETY: the array holds 16 values.
+            unsafe { _mm512_storeu_si512(js.as_mut_ptr() as *mut __m512i, j) };
+            let kept = (0..16).filter(|l| near & (1 << l) != 0).map(|l| js[l]);
+            for (q, jl) in (k..row.len()).zip(kept) {
+                row[q] = jl;
+            }
+        }
+        (found, led)
+    }
+
+    /// [`RowFill::scalar_row`], sixteen candidates at a time, gathering the
+    /// candidates' positions; also returns how many pairs bead `i` leads.
     ///
     /// # Safety
     /// The CPU must have AVX-512F/VL and the bead count fit
     /// ([`RowFill::lanes_available`]); the grid must be built on `pos`;
     /// `bead_cell` and `rings` consistent.
     #[target_feature(enable = "avx512f,avx512vl")]
-    pub(super) unsafe fn fill_row(f: &RowFill, i: usize, row: &mut [u32]) -> usize {
-        let RowFill {
-            grid,
-            pos,
-            bead_cell,
-            rings,
-            domain,
-            rule,
-            ..
-        } = *f;
-        let ring = &rings[bead_cell[i] as usize];
-        let ring_start = _mm512_set1_epi32(ring.start as i32);
-        let ring_len = _mm512_set1_epi32((ring.end - ring.start) as i32);
-        let iv = _mm512_set1_epi32(i as i32);
-        let xi = pos[i];
-        let (xiv, yiv) = (_mm512_set1_pd(xi.x), _mm512_set1_pd(xi.y));
-        let c2 = _mm512_set1_pd(rule.cutoff * rule.cutoff);
-        let flat = pos.as_ptr() as *const f64;
-        let mut k = 0usize;
-        // Tests the candidates `j` in the lanes of `valid` (in lane order)
-        // and appends the kept ones to the row.
-        let mut test = |j: __m512i, valid: __mmask16| {
-            let mut keep = valid & _mm512_cmpneq_epi32_mask(j, iv);
-            let in_ring = _mm512_cmplt_epu32_mask(_mm512_sub_epi32(j, ring_start), ring_len);
-            let excluded = if rule.same_ring {
-                let diff = _mm512_abs_epi32(_mm512_sub_epi32(j, iv));
-                let rd = _mm512_min_epu32(diff, _mm512_sub_epi32(ring_len, diff));
-                in_ring & _mm512_cmple_epu32_mask(rd, _mm512_set1_epi32(2))
-            } else {
-                in_ring
-            };
-            keep &= !excluded;
-            // Distances, eight lanes at a time.
-            let mut near: __mmask16 = 0;
-            for half in 0..2 {
-                let lanes = (keep >> (8 * half)) as __mmask8;
-                if lanes == 0 {
-                    continue;
-                }
-                let jh = if half == 0 {
-                    _mm512_castsi512_si256(j)
-                } else {
-                    _mm512_extracti64x4_epi64::<1>(j)
-                };
-                // SAFETY: every candidate is a bead index of `pos`.
-                let (xj, yj) = unsafe { gather_xy(flat, lanes, jh) };
-                let (dx, dy) = min_image(
-                    domain,
-                    lanes,
-                    _mm512_sub_pd(xiv, xj),
-                    _mm512_sub_pd(yiv, yj),
-                );
-                let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
-                let n8 = lanes & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, c2);
-                near |= (n8 as __mmask16) << (8 * half);
-            }
-            let found = near.count_ones() as usize;
-            if k + found <= row.len() {
-                // SAFETY: `found` values from `k` fit in the row.
-                unsafe {
-                    _mm512_mask_compressstoreu_epi32(row.as_mut_ptr().add(k) as *mut i32, near, j)
-                };
-            } else {
-                // The row overflows: keep what fits, count the rest.
-                let mut js = [0u32; 16];
-                // SAFETY: the array holds 16 values.
-                unsafe { _mm512_storeu_si512(js.as_mut_ptr() as *mut __m512i, j) };
-                let kept = (0..16).filter(|l| near & (1 << l) != 0).map(|l| js[l]);
-                for (q, jl) in (k..row.len()).zip(kept) {
-                    row[q] = jl;
-                }
-            }
-            k += found;
-        };
+    unsafe fn fill_row(f: &RowFill, i: usize, row: &mut [u32]) -> (usize, usize) {
+        let b = Bead::new(f, i);
+        let flat = f.pos.as_ptr() as *const f64;
+        // SAFETY: every candidate is a bead index of `pos`.
+        let xy = |_, lanes, jh| unsafe { gather_xy(flat, lanes, jh) };
+        let (mut k, mut led) = (0usize, 0usize);
         // The candidates of all the bins, in their order, sixteen to a
         // register (a bin's beads are expanded into the lanes after those
         // already there): a bead has ~1–3 candidates per bin, so a register
         // per bin would leave most lanes idle.
         let mut j = _mm512_setzero_si512();
         let mut filled = 0usize;
-        grid.for_each_bin(i, |bin| {
+        f.grid.for_each_bin(i, |bin| {
             let mut rest = bin;
             while !rest.is_empty() {
                 let take = rest.len().min(16 - filled);
@@ -752,15 +848,110 @@ mod wide {
                 j = unsafe { _mm512_mask_expandloadu_epi32(j, lanes, rest.as_ptr() as *const i32) };
                 (filled, rest) = (filled + take, &rest[take..]);
                 if filled == 16 {
-                    test(j, 0xffff);
-                    filled = 0;
+                    let (found, l) = test16(f, &b, j, 0xffff, row, k, xy);
+                    (k, led, filled) = (k + found, led + l, 0);
                 }
             }
         });
         if filled > 0 {
-            test(j, ((1u32 << filled) - 1) as __mmask16);
+            let (found, l) = test16(f, &b, j, ((1u32 << filled) - 1) as __mmask16, row, k, xy);
+            (k, led) = (k + found, led + l);
         }
-        k
+        (k, led)
+    }
+
+    /// Most candidates a bin's copy holds; a bin with more around it
+    /// (a very dense tissue) fills its beads' rows with [`fill_row`].
+    /// Tests hold fewer, so that their tissues (~36 candidates per bin)
+    /// take both ways.
+    #[cfg(not(test))]
+    const CANDIDATES: usize = 256;
+    #[cfg(test)]
+    const CANDIDATES: usize = 40;
+
+    /// Fills the rows of the beads of bin `bin` ([`RowFill::scalar_row`]'s
+    /// rows) and their counts into `out`; returns the longest row beyond
+    /// the stride (0 if none).
+    ///
+    /// # Safety
+    /// As [`fill_row`]; `out` holds a row, a count and a led count for
+    /// every bead, and no other worker writes those of this bin's beads.
+    #[target_feature(enable = "avx512f,avx512vl")]
+    pub(super) unsafe fn fill_bin(f: &RowFill, bin: usize, out: Rows) -> usize {
+        let members = f.grid.beads_of(bin);
+        if members.is_empty() {
+            return 0;
+        }
+        // The candidates of the bins around, in their order: indices and
+        // positions, contiguous.
+        let mut cj = [MaybeUninit::<u32>::uninit(); CANDIDATES];
+        let mut cx = [MaybeUninit::<f64>::uninit(); CANDIDATES];
+        let mut cy = [MaybeUninit::<f64>::uninit(); CANDIDATES];
+        let mut m = 0usize;
+        let mut fits = true;
+        f.grid.for_each_bin_around(bin, |beads| {
+            if !fits || m + beads.len() > CANDIDATES {
+                fits = false;
+                return;
+            }
+            for &j in beads {
+                let p = f.pos[j as usize];
+                cj[m].write(j);
+                cx[m].write(p.x);
+                cy[m].write(p.y);
+                m += 1;
+            }
+        });
+        let mut longest = 0usize;
+        for &i in members {
+            let i = i as usize;
+            // SAFETY: bead `i`'s row and counts are within the buffers and
+            // written by this worker alone (by the caller's contract).
+            let row = unsafe {
+                std::slice::from_raw_parts_mut(out.list.0.add(i * out.stride), out.stride)
+            };
+            let (k, led) = if fits {
+                let b = Bead::new(f, i);
+                let (mut k, mut led) = (0usize, 0usize);
+                for c in (0..m).step_by(16) {
+                    let valid = if m - c >= 16 {
+                        0xffff
+                    } else {
+                        ((1u32 << (m - c)) - 1) as __mmask16
+                    };
+                    // SAFETY: lanes `c .. c + 16` of `valid` are within the
+                    // `m` written candidates; masked-off lanes are not read.
+                    let j = unsafe {
+                        _mm512_maskz_loadu_epi32(valid, cj.as_ptr().add(c) as *const i32)
+                    };
+                    let xy = |half: usize, lanes: __mmask8, _| {
+                        let at = c + 8 * half;
+                        // SAFETY: as above, eight lanes from `at`.
+                        unsafe {
+                            (
+                                _mm512_maskz_loadu_pd(lanes, cx.as_ptr().add(at) as *const f64),
+                                _mm512_maskz_loadu_pd(lanes, cy.as_ptr().add(at) as *const f64),
+                            )
+                        }
+                    };
+                    let (found, l) = test16(f, &b, j, valid, row, k, xy);
+                    (k, led) = (k + found, led + l);
+                }
+                (k, led)
+            } else {
+                // SAFETY: by the caller's contract.
+                unsafe { fill_row(f, i, row) }
+            };
+            // SAFETY: as above.
+            unsafe {
+                out.count.write(i, k.min(out.stride) as u32);
+                out.led.write(i, led.min(u16::MAX as usize) as u16);
+            }
+            if k > out.stride {
+                longest = longest.max(k);
+            }
+        }
+        longest
     }
 }
 
