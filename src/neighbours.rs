@@ -66,10 +66,19 @@ impl CellGrid {
         self.start.clear();
         self.start.resize(nb + 1, 0);
         self.bin_of.resize(n, 0);
-        for (i, &p) in pos.iter().enumerate() {
-            let b = self.bin_index(domain.wrap(p));
-            self.bin_of[i] = b as u32;
-            self.start[b + 1] += 1;
+        let bins = Bins {
+            origin: self.origin,
+            bin: self.bin,
+            nx: self.nx,
+            ny: self.ny,
+        };
+        self.bin_of
+            .par_iter_mut()
+            .zip(pos.par_iter())
+            .with_min_len(4096)
+            .for_each(|(b, &p)| *b = bins.index(domain.wrap(p)) as u32);
+        for &b in &self.bin_of {
+            self.start[b as usize + 1] += 1;
         }
         for b in 0..nb {
             self.start[b + 1] += self.start[b];
@@ -82,14 +91,6 @@ impl CellGrid {
             self.beads[self.fill[b] as usize] = i as u32;
             self.fill[b] += 1;
         }
-    }
-
-    #[inline]
-    fn bin_index(&self, p: DVec2) -> usize {
-        let q = (p - self.origin) / self.bin;
-        let ix = (q.x.floor().max(0.0) as usize).min(self.nx - 1);
-        let iy = (q.y.floor().max(0.0) as usize).min(self.ny - 1);
-        iy * self.nx + ix
     }
 
     /// Calls `f(beads)` with the beads of the bins around bead `i`'s bin
@@ -148,6 +149,26 @@ impl CellGrid {
     #[inline]
     pub fn for_each_candidate(&self, i: usize, mut f: impl FnMut(usize)) {
         self.for_each_bin(i, |beads| beads.iter().for_each(|&j| f(j as usize)));
+    }
+}
+
+/// A grid's bins: where they start, their size and how many.
+#[derive(Clone, Copy)]
+struct Bins {
+    origin: DVec2,
+    bin: DVec2,
+    nx: usize,
+    ny: usize,
+}
+
+impl Bins {
+    /// The bin of a point (of the domain, wrapped where periodic).
+    #[inline]
+    fn index(&self, p: DVec2) -> usize {
+        let q = (p - self.origin) / self.bin;
+        let ix = (q.x.floor().max(0.0) as usize).min(self.nx - 1);
+        let iy = (q.y.floor().max(0.0) as usize).min(self.ny - 1);
+        iy * self.nx + ix
     }
 }
 
@@ -511,15 +532,21 @@ impl HalfList {
         let n = nl.count.len();
         let groups = n.div_ceil(8);
         let (list, count, stride) = (&nl.list, &nl.count, nl.stride);
-        let steps = |g: usize| {
-            count[8 * g..(8 * g + 8).min(n)]
-                .iter()
-                .max()
-                .map_or(0, |&c| c)
-        };
-        let entries: usize = (0..groups).map(|g| 8 * steps(g) as usize).sum();
         self.built = false;
-        if !counted || n.max(entries) >= ENTRY_INDEX as usize {
+        if !counted || n >= ENTRY_INDEX as usize {
+            return;
+        }
+        // Each group's rows of eight (its longest row), and all the rows'
+        // entries.
+        self.group_start.resize(groups + 1, 0);
+        let (mut entries, mut total) = (0usize, 0usize);
+        for g in 0..groups {
+            let rows = &count[8 * g..(8 * g + 8).min(n)];
+            entries += 8 * rows.iter().max().map_or(0, |&c| c as usize);
+            total += rows.iter().map(|&c| c as usize).sum::<usize>();
+            self.group_start[g + 1] = entries.min(u32::MAX as usize) as u32;
+        }
+        if entries >= ENTRY_INDEX as usize {
             return;
         }
         let row = |i: usize| &list[i * stride..i * stride + count[i] as usize];
@@ -547,14 +574,11 @@ impl HalfList {
         for g in 0..groups {
             self.group_pairs[g + 1] += self.group_pairs[g];
         }
-        self.group_start.resize(groups + 1, 0);
-        for g in 0..groups {
-            self.group_start[g + 1] = self.group_start[g] + 8 * steps(g);
-        }
         let pairs = self.group_pairs[groups] as usize;
         self.first.resize(pairs, 0);
         self.second.resize(pairs, 0);
-        self.entries.clear();
+        // Every entry is written below (the rows' by their beads, the
+        // padding past a row by its bead): no need to clear.
         self.entries.resize(entries, NO_ENTRY);
         let (first, second, out) = (
             Disjoint(self.first.as_mut_ptr()),
@@ -580,6 +604,13 @@ impl HalfList {
             let own = pairs_of(i);
             let mut p = own.start;
             let mut written = 0usize;
+            let g = i / 8;
+            let steps = (group_start[g + 1] - group_start[g]) as usize / 8;
+            for t in row(i).len()..steps {
+                // SAFETY: entry `t` of bead `i` is past its row, within its
+                // group's, and written by `i` alone.
+                unsafe { out.write(at(i) + 8 * t, NO_ENTRY) };
+            }
             for (t, &j) in row(i).iter().enumerate() {
                 let ju = j as usize;
                 if bead_cell[ju] == bead_cell[i] {
@@ -615,8 +646,7 @@ impl HalfList {
         });
         // Every entry is written once, at most: all of them where the rows
         // are symmetric and each bead led the pairs the fill counted.
-        let complete = written.sum::<Option<usize>>()
-            == Some(count.iter().map(|&c| c as usize).sum::<usize>());
+        let complete = written.sum::<Option<usize>>() == Some(total);
         debug_assert!(
             complete,
             "the rows are not symmetric, or the counts of led pairs wrong"
