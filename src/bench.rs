@@ -90,12 +90,16 @@ pub struct Growth {
     pub divisions: u64,
     /// Neighbour-list rebuilds during the timed steps.
     pub rebuilds: u64,
+    /// Wall seconds of those rebuilds (the cell grid, the rows, the half
+    /// list).
+    pub rebuild_seconds: f64,
 }
 
 /// Times `steps` steps of a tissue with division on.
 pub fn time_growth(sim: &mut Simulation, steps: u64) -> Result<Growth, String> {
     let start = sim.tissue.n_beads();
     let (div0, reb0) = (sim.stats.divisions, sim.neighbours.rebuilds);
+    let build0 = sim.neighbours.build_seconds;
     let mut bead_steps = 0.0;
     let t0 = Instant::now();
     for _ in 0..steps {
@@ -109,6 +113,7 @@ pub fn time_growth(sim: &mut Simulation, steps: u64) -> Result<Growth, String> {
         beads: [start, sim.tissue.n_beads()],
         divisions: sim.stats.divisions - div0,
         rebuilds: sim.neighbours.rebuilds - reb0,
+        rebuild_seconds: sim.neighbours.build_seconds - build0,
     })
 }
 
@@ -153,6 +158,7 @@ pub fn time_growth_in_turns(
     sim.set_terms(terms);
     let start = sim.tissue.n_beads();
     let (div0, reb0) = (sim.stats.divisions, sim.neighbours.rebuilds);
+    let build0 = sim.neighbours.build_seconds;
     let (mut grow_seconds, mut fixed_seconds, mut bead_steps) = (0.0, 0.0, 0.0);
     let mut done = 0;
     while done < steps {
@@ -172,6 +178,7 @@ pub fn time_growth_in_turns(
         beads: [start, sim.tissue.n_beads()],
         divisions: sim.stats.divisions - div0,
         rebuilds: sim.neighbours.rebuilds - reb0,
+        rebuild_seconds: sim.neighbours.build_seconds - build0,
     };
     let fixed_timing = Timing {
         seconds: fixed_seconds,

@@ -626,6 +626,7 @@ fn bench_growing(
             "growing": growth,
             "static": { "beads": fixed.tissue.n_beads(), "bead_steps_per_second": stat.bead_steps_per_second },
             "growing_over_static": growth.bead_steps_per_second / stat.bead_steps_per_second,
+            "growing_rebuild_share": growth.rebuild_seconds / growth.seconds.max(1e-12),
             "grown_without_division": {
                 "beads": sim.tissue.n_beads(),
                 "bead_steps_per_second": grown.bead_steps_per_second,

@@ -229,6 +229,9 @@ pub struct NeighbourList {
     skin: f64,
     /// Number of rebuilds so far.
     pub rebuilds: u64,
+    /// Wall seconds spent in rebuilds so far (for benchmarks; no part of
+    /// the state).
+    pub build_seconds: f64,
     /// Fill rows bead by bead even where the CPU has AVX-512 (the same rows;
     /// for tests).
     scalar: bool,
@@ -349,6 +352,7 @@ impl NeighbourList {
         rule: PairRule,
     ) {
         let n = pos.len();
+        let started = std::time::Instant::now();
         self.grid.build(pos, domain, rule.cutoff);
         self.reference.clear();
         self.reference.extend_from_slice(pos);
@@ -401,6 +405,7 @@ impl NeighbourList {
         half.build(self, bead_cell, fill.lanes);
         self.half = half;
         self.rebuilds += 1;
+        self.build_seconds += started.elapsed().as_secs_f64();
     }
 
     /// Fills the rows bead by bead (each worker a run of beads) at the

@@ -10,12 +10,14 @@
 #
 # Builds BASE and BASE + PATCH in git worktrees under ${WORK:-target/experiments}, then
 # runs `cedem bench ARGS` ROUNDS times for each, alternating, and prints the medians of
-# bead_steps_per_second (all terms, and without friction and pressure).
+# bead_steps_per_second (all terms, and without friction and pressure; with --growing, of
+# the growing tissue, and growing_over_static).
 #
 # PAIRED=1: runs the two at the same time instead, one thread each, pinned to cores 0
 # and 1 (swapped every round), and prints the median of the per-round ratios
 # variant / base. Both see the same phase of a noisy machine, so the ratio is much
-# steadier than alternating runs (±3% against ±20%); ARGS must not set --threads.
+# steadier than alternating runs (±3% against ±20%); ARGS must not set --threads. Each
+# round's two JSON lines are appended to $work/paired.jsonl.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 variant=$1; base=$2; shift 2
@@ -45,12 +47,21 @@ if [ "${PAIRED:-0}" = 1 ]; then
         taskset -c $ca "$a" bench "${args[@]}" --threads 1 > "$work/a.json" &
         taskset -c $cb "$b" bench "${args[@]}" --threads 1 > "$work/b.json" &
         wait
-        ratios+=("$(python3 -c 'import json,sys; a,b=(json.load(open(f)) for f in sys.argv[1:]); k="bead_steps_per_second"; print(b[k]/a[k], b["without_friction_pressure"][k]/a["without_friction_pressure"][k])' "$work/a.json" "$work/b.json")")
+        echo "base $(cat "$work/a.json")" >> "$work/paired.jsonl"
+        echo "variant $(cat "$work/b.json")" >> "$work/paired.jsonl"
+        ratios+=("$(python3 -c '
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:])
+k = "bead_steps_per_second"
+if "growing" in a:  # --growing: the growing tissue, and its ratio to the static step
+    print(b["growing"][k] / a["growing"][k], b["growing_over_static"] / a["growing_over_static"])
+else:
+    print(b[k] / a[k], b["without_friction_pressure"][k] / a["without_friction_pressure"][k])' "$work/a.json" "$work/b.json")")
     done
     printf '%s\n' "${ratios[@]}" | python3 -c '
 import statistics, sys
 r = [tuple(map(float, l.split())) for l in sys.stdin]
-print("variant / base, run side by side: median %.3f (all terms), %.3f (no friction, no pressure), %d rounds: %s"
+print("variant / base, run side by side: median %.3f (all terms; --growing: the growing tissue), %.3f (no friction, no pressure; --growing: growing / static), %d rounds: %s"
       % (statistics.median(a for a, _ in r), statistics.median(b for _, b in r), len(r), " ".join("%.3f" % b for _, b in r)))'
     exit 0
 fi
@@ -65,9 +76,17 @@ runs = {a: [], b: []}
 for line in open(out):
     bin, js = line.split(" ", 1)
     d = json.loads(js)
-    runs[bin].append((d["bead_steps_per_second"], d["without_friction_pressure"]["bead_steps_per_second"]))
+    if "growing" in d:  # --growing
+        runs[bin].append((d["growing"]["bead_steps_per_second"], d["growing_over_static"]))
+    else:
+        runs[bin].append((d["bead_steps_per_second"], d["without_friction_pressure"]["bead_steps_per_second"]))
+growing = "growing" in d
 for name, bin in (("base", a), ("variant", b)):
     v = runs[bin]
-    print(f"{name:8s} median {statistics.median(x for x, _ in v):.3g} bead-steps/s (all terms), "
-          f"{statistics.median(y for _, y in v):.3g} (no friction, no pressure), {len(v)} runs")
+    if growing:
+        print(f"{name:8s} median {statistics.median(x for x, _ in v):.3g} bead-steps/s (growing tissue), "
+              f"growing / static {statistics.median(y for _, y in v):.3f} ({' '.join('%.3f' % y for _, y in v)}), {len(v)} runs")
+    else:
+        print(f"{name:8s} median {statistics.median(x for x, _ in v):.3g} bead-steps/s (all terms), "
+              f"{statistics.median(y for _, y in v):.3g} (no friction, no pressure), {len(v)} runs")
 PY
