@@ -463,7 +463,10 @@ pub struct HalfList {
 }
 
 /// Whether the pair of bead `i` and its partner `j` is in the half list
-/// with `i` first: `j` is of another ring and above `i`.
+/// with `i` first: `j` is of another ring and above `i`. Rings being
+/// contiguous ranges of beads, that is `j` at or past the end of `i`'s
+/// ring, which is how the lanes' fill counts them (`wide::test16`); the
+/// half list's build checks that the two agree, bead by bead.
 #[inline]
 fn leads(i: usize, j: u32, bead_cell: &[u32]) -> bool {
     j as usize > i && bead_cell[j as usize] != bead_cell[i]
