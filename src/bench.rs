@@ -93,6 +93,27 @@ pub struct Growth {
     /// Wall seconds of those rebuilds (the cell grid, the rows, the half
     /// list).
     pub rebuild_seconds: f64,
+    /// Bead-steps done (the bead count of each step summed).
+    pub bead_steps: f64,
+}
+
+impl Growth {
+    /// This timing followed by `next`, of the same tissue, as one.
+    pub fn then(self, next: Growth) -> Growth {
+        let (seconds, bead_steps) = (
+            self.seconds + next.seconds,
+            self.bead_steps + next.bead_steps,
+        );
+        Growth {
+            seconds,
+            bead_steps_per_second: bead_steps / seconds.max(1e-12),
+            beads: [self.beads[0], next.beads[1]],
+            divisions: self.divisions + next.divisions,
+            rebuilds: self.rebuilds + next.rebuilds,
+            rebuild_seconds: self.rebuild_seconds + next.rebuild_seconds,
+            bead_steps,
+        }
+    }
 }
 
 /// Times `steps` steps of a tissue with division on.
@@ -114,6 +135,7 @@ pub fn time_growth(sim: &mut Simulation, steps: u64) -> Result<Growth, String> {
         divisions: sim.stats.divisions - div0,
         rebuilds: sim.neighbours.rebuilds - reb0,
         rebuild_seconds: sim.neighbours.build_seconds - build0,
+        bead_steps,
     })
 }
 
@@ -146,40 +168,23 @@ pub fn time_growth_in_turns(
 ) -> Result<InTurns, String> {
     let mut sizing = growing_tissue(base, beads, 1)?;
     sizing.set_terms(terms);
-    for _ in 0..steps {
-        sizing.step().map_err(|e| e.to_string())?;
-    }
-    let final_beads = sizing.tissue.n_beads();
+    let final_beads = time_growth(&mut sizing, steps)?.beads[1];
     drop(sizing);
     let mut fixed = confluent_tissue(base, final_beads, 1);
     fixed.set_terms(terms);
     time_steps(&mut fixed, 0, warmup_for(steps))?;
     let mut sim = growing_tissue(base, beads, 1)?;
     sim.set_terms(terms);
-    let start = sim.tissue.n_beads();
-    let (div0, reb0) = (sim.stats.divisions, sim.neighbours.rebuilds);
-    let build0 = sim.neighbours.build_seconds;
-    let (mut grow_seconds, mut fixed_seconds, mut bead_steps) = (0.0, 0.0, 0.0);
+    // No steps yet: the start of the accumulation.
+    let mut growth = time_growth(&mut sim, 0)?;
+    let mut fixed_seconds = 0.0;
     let mut done = 0;
     while done < steps {
         let k = turn.max(1).min(steps - done);
-        let t0 = Instant::now();
-        for _ in 0..k {
-            bead_steps += sim.tissue.n_beads() as f64;
-            sim.step().map_err(|e| e.to_string())?;
-        }
-        grow_seconds += t0.elapsed().as_secs_f64();
+        growth = growth.then(time_growth(&mut sim, k)?);
         fixed_seconds += time_steps(&mut fixed, k, 0)?.seconds;
         done += k;
     }
-    let growth = Growth {
-        seconds: grow_seconds,
-        bead_steps_per_second: bead_steps / grow_seconds.max(1e-12),
-        beads: [start, sim.tissue.n_beads()],
-        divisions: sim.stats.divisions - div0,
-        rebuilds: sim.neighbours.rebuilds - reb0,
-        rebuild_seconds: sim.neighbours.build_seconds - build0,
-    };
     let fixed_timing = Timing {
         seconds: fixed_seconds,
         bead_steps_per_second: (fixed.tissue.n_beads() * steps as usize) as f64
