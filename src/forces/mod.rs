@@ -256,6 +256,8 @@ fn kernel(
         friction: &model.friction,
         adhesion8: wide::small_table(&model.adhesion),
         friction8: wide::small_table(&model.friction),
+        adhesion_all: wide::uniform(&model.adhesion),
+        friction_all: wide::uniform(&model.friction),
         type_params8: wide::small_type_params(&model.types),
         nt,
         repulsion_stiffness: model.repulsion_stiffness,
@@ -631,8 +633,13 @@ mod tests {
         flat.set_terms(flat.terms);
         // Friction between every pair of types (symmetric tables: the half
         // list's path).
+        // Two adhesion stiffnesses (the types looked up in the pair pass).
         let mut rubbing = mixture.clone();
         rubbing.model.friction = vec![0.3, 0.5, 0.5, 0.7];
+        rubbing.model.adhesion = vec![150.0, 200.0, 200.0, 260.0];
+        // One friction for every pair (no type looked up for it).
+        let mut alike = mixture.clone();
+        alike.model.friction = vec![0.4; 4];
         // Where the half list is built, the loop takes the pairs from it,
         // except with the three types' asymmetric adhesion table.
         let half = crate::avx512::available();
@@ -647,6 +654,7 @@ mod tests {
             &three,
             &flat,
             &rubbing,
+            &alike,
         ] {
             assert_lanes_agree(sim);
         }

@@ -53,6 +53,10 @@ pub(super) struct Eight<'a> {
     /// ([`small_table`]).
     pub adhesion8: Option<[f64; 8]>,
     pub friction8: Option<[f64; 8]>,
+    /// The one value of each table, where every type pair has it
+    /// ([`uniform`]): the loops then look up no types.
+    pub adhesion_all: Option<f64>,
+    pub friction_all: Option<f64>,
     /// Each type's stiffness, rest length and pressure, zero-padded to one
     /// register each, when there are at most 8 types.
     pub type_params8: Option<[[f64; 8]; 3]>,
@@ -210,6 +214,14 @@ pub(super) fn small_table(t: &[f64]) -> Option<[f64; 8]> {
     })
 }
 
+/// The value every entry of a type-pair table holds, bit for bit; `None`
+/// where two entries differ. (Every scenario of the paper has one adhesion
+/// stiffness and one friction for all pairs of types.)
+pub(super) fn uniform(t: &[f64]) -> Option<f64> {
+    let v = *t.first()?;
+    t.iter().all(|x| x.to_bits() == v.to_bits()).then_some(v)
+}
+
 /// Each type's stiffness, rest length and pressure, zero-padded to 8 (for
 /// one register each), for at most 8 types; `None` for more.
 pub(super) fn small_type_params(types: &[crate::model::TypeParams]) -> Option<[[f64; 8]; 3]> {
@@ -354,10 +366,16 @@ pub(super) unsafe fn pair_forces(
             let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
             let close = m & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, rc2);
             *near = close;
-            let ti = _mm256_mmask_i32gather_epi32::<4>(_mm256_setzero_si256(), close, ii, types);
-            let tj = _mm256_mmask_i32gather_epi32::<4>(_mm256_setzero_si256(), close, jj, types);
-            let law = _mm256_add_epi32(_mm256_mullo_epi32(ti, nt), tj);
-            let ka = table(e.adhesion, small, close, law);
+            let ka = match e.adhesion_all {
+                Some(k) => keep(close, _mm512_set1_pd(k)),
+                None => {
+                    let zero = _mm256_setzero_si256();
+                    let ti = _mm256_mmask_i32gather_epi32::<4>(zero, close, ii, types);
+                    let tj = _mm256_mmask_i32gather_epi32::<4>(zero, close, jj, types);
+                    let law = _mm256_add_epi32(_mm256_mullo_epi32(ti, nt), tj);
+                    table(e.adhesion, small, close, law)
+                }
+            };
             let ra = keep(close, r_a);
             let (s, r_ok) = contact_law(r2, (k_r, r_r), (ka, ra));
             let ok = close & r_ok;
@@ -452,13 +470,18 @@ unsafe fn half_contacts(
                     p,
                     first.as_ptr() as *const i32,
                 );
-                let tj = _mm256_mmask_i32gather_epi32::<4>(
-                    _mm256_setzero_si256(),
-                    close,
-                    j,
-                    e.bead_type.as_ptr() as *const i32,
-                );
-                let mu = table(e.friction, small, close, _mm256_add_epi32(row_law, tj));
+                let mu = match e.friction_all {
+                    Some(mu) => keep(close, _mm512_set1_pd(mu)),
+                    None => {
+                        let tj = _mm256_mmask_i32gather_epi32::<4>(
+                            _mm256_setzero_si256(),
+                            close,
+                            j,
+                            e.bead_type.as_ptr() as *const i32,
+                        );
+                        table(e.friction, small, close, _mm256_add_epi32(row_law, tj))
+                    }
+                };
                 let (vi, t) = ((vxi, vyi), (tx, ty));
                 add_friction(e, mu, close, j, vi, t, (&mut fcx, &mut fcy));
             }
@@ -534,6 +557,7 @@ unsafe fn row_contacts(
             (Some(a), Some(f)) => Some((_mm512_loadu_pd(a.as_ptr()), _mm512_loadu_pd(f.as_ptr()))),
             _ => None,
         };
+        let by_type = e.adhesion_all.is_none() || (e.friction_on && e.friction_all.is_none());
         for t in 0..longest {
             let tv = _mm256_set1_epi32(t as i32);
             let valid = _mm256_cmpgt_epu32_mask(count, tv);
@@ -558,15 +582,23 @@ unsafe fn row_contacts(
                 continue;
             }
             let other = near & !same;
-            // Adhesion stiffness and friction of each lane's pair of types.
-            let tj = _mm256_mmask_i32gather_epi32::<4>(
-                _mm256_setzero_si256(),
-                other,
-                j,
-                e.bead_type.as_ptr() as *const i32,
-            );
-            let law = _mm256_add_epi32(row_law, tj);
-            let ka = table(e.adhesion, small.map(|t| t.0), other, law);
+            // Adhesion stiffness and friction of each lane's pair of types
+            // (the types looked up only where a table has two values).
+            let law = if by_type {
+                let tj = _mm256_mmask_i32gather_epi32::<4>(
+                    _mm256_setzero_si256(),
+                    other,
+                    j,
+                    e.bead_type.as_ptr() as *const i32,
+                );
+                _mm256_add_epi32(row_law, tj)
+            } else {
+                _mm256_setzero_si256()
+            };
+            let ka = match e.adhesion_all {
+                Some(k) => keep(other, _mm512_set1_pd(k)),
+                None => table(e.adhesion, small.map(|t| t.0), other, law),
+            };
             let ra = keep(other, r_a);
             let (s, r_ok) = contact_law(r2, (k_r, r_r), (ka, ra));
             let cx = keep(r_ok, _mm512_mul_pd(dx, s));
@@ -577,7 +609,10 @@ unsafe fn row_contacts(
             fcx = _mm512_mask_add_pd(fcx, other, fcx, cx);
             fcy = _mm512_mask_add_pd(fcy, other, fcy, cy);
             if e.friction_on {
-                let mu = table(e.friction, small.map(|t| t.1), other, law);
+                let mu = match e.friction_all {
+                    Some(mu) => keep(other, _mm512_set1_pd(mu)),
+                    None => table(e.friction, small.map(|t| t.1), other, law),
+                };
                 let (vi, t) = ((vxi, vyi), (tx, ty));
                 add_friction(e, mu, other, j, vi, t, (&mut fcx, &mut fcy));
             }
