@@ -3,6 +3,7 @@
 //! positions and minimum-image separations in lanes. Every operation is the
 //! IEEE operation of the scalar code, so lanes give the scalar bits.
 
+use crate::forces::Fetch;
 use crate::model::Domain;
 use std::arch::x86_64::*;
 
@@ -33,6 +34,142 @@ pub unsafe fn gather_xy(v: *const f64, mask: __mmask8, idx: __m256i) -> (__m512d
             _mm512_mask_i32gather_pd::<8>(z, mask, i2, v.add(1)),
         )
     }
+}
+
+/// Times both ways of fetching the positions of eight scattered beads of a
+/// 32 KiB array, five times over, and returns the faster by its best time.
+///
+/// # Safety
+/// The CPU must have AVX-512F and AVX-512VL.
+#[target_feature(enable = "avx512f,avx512vl")]
+pub unsafe fn probe() -> Fetch {
+    const BEADS: usize = 2048;
+    let v: Vec<f64> = (0..2 * BEADS).map(|k| k as f64).collect();
+    let idx: Vec<u32> = (0..BEADS as u32)
+        .map(|k| k.wrapping_mul(2_654_435_761) % BEADS as u32)
+        .collect();
+    let time = |how: Fetch| {
+        let mut best = std::time::Duration::MAX;
+        let mut sum = _mm512_setzero_pd();
+        for _ in 0..5 {
+            let t = std::time::Instant::now();
+            for c in idx.chunks_exact(8) {
+                // SAFETY: the indices are below `BEADS`; the slice holds 8.
+                let (x, y) = unsafe {
+                    let i = _mm256_loadu_si256(c.as_ptr() as *const __m256i);
+                    fetch_xy(how, v.as_ptr(), 0xff, i)
+                };
+                sum = _mm512_add_pd(sum, _mm512_add_pd(x, y));
+            }
+            best = best.min(t.elapsed());
+        }
+        (best, _mm512_reduce_add_pd(sum))
+    };
+    let (gather, a) = time(Fetch::Gather);
+    let (loads, b) = time(Fetch::Loads);
+    assert_eq!(a.to_bits(), b.to_bits(), "the two fetches disagree");
+    if loads < gather {
+        Fetch::Loads
+    } else {
+        Fetch::Gather
+    }
+}
+
+/// `x` and `y` of the beads `idx` (masked lanes zero), fetched `how`.
+///
+/// # Safety
+/// As [`gather_xy`], and `v` must hold bead 0 (masked lanes read it).
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl")]
+pub unsafe fn fetch_xy(
+    how: Fetch,
+    v: *const f64,
+    mask: __mmask8,
+    idx: __m256i,
+) -> (__m512d, __m512d) {
+    // SAFETY: by the caller's contract.
+    unsafe {
+        match how {
+            Fetch::Gather => gather_xy(v, mask, idx),
+            Fetch::Loads => {
+                let mut at = [0u32; 8];
+                _mm256_storeu_si256(
+                    at.as_mut_ptr() as *mut __m256i,
+                    _mm256_maskz_mov_epi32(mask, idx),
+                );
+                let (x, y) = load_xy(v, &at);
+                (_mm512_maskz_mov_pd(mask, x), _mm512_maskz_mov_pd(mask, y))
+            }
+        }
+    }
+}
+
+/// `x` and `y` of the beads `at` by eight 16-byte loads.
+///
+/// # Safety
+/// The CPU must have AVX-512F; `2i + 1 < v.len()` for every `i` of `at`.
+#[inline]
+#[target_feature(enable = "avx512f")]
+pub unsafe fn load_xy(v: *const f64, at: &[u32; 8]) -> (__m512d, __m512d) {
+    // SAFETY: by the caller's contract.
+    let l = |k: usize| unsafe { _mm_castpd_ps(_mm_loadu_pd(v.add(2 * at[k] as usize))) };
+    let four = |k: usize| {
+        let a = _mm512_insertf32x4::<1>(_mm512_castps128_ps512(l(k)), l(k + 1));
+        let a = _mm512_insertf32x4::<2>(a, l(k + 2));
+        _mm512_castps_pd(_mm512_insertf32x4::<3>(a, l(k + 3)))
+    };
+    split(four(0), four(4))
+}
+
+/// The 32-bit values `base[idx]` (scaled by `SCALE` bytes), masked lanes
+/// `src`'s, fetched `how`.
+///
+/// # Safety
+/// As `_mm256_mmask_i32gather_epi32`: every unmasked lane's address must be
+/// readable, and so must `base` itself (masked lanes read it).
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl")]
+pub unsafe fn fetch_u32<const SCALE: i32>(
+    how: Fetch,
+    src: __m256i,
+    mask: __mmask8,
+    idx: __m256i,
+    base: *const i32,
+) -> __m256i {
+    // SAFETY: by the caller's contract.
+    unsafe {
+        match how {
+            Fetch::Gather => _mm256_mmask_i32gather_epi32::<SCALE>(src, mask, idx, base),
+            Fetch::Loads => {
+                let mut at = [0i32; 8];
+                _mm256_storeu_si256(
+                    at.as_mut_ptr() as *mut __m256i,
+                    _mm256_maskz_mov_epi32(mask, idx),
+                );
+                let b = base as *const u8;
+                let l = |k: usize| {
+                    (b.offset(at[k] as isize * SCALE as isize) as *const i32).read_unaligned()
+                };
+                let v = _mm256_set_epi32(l(7), l(6), l(5), l(4), l(3), l(2), l(1), l(0));
+                _mm256_mask_mov_epi32(src, mask, v)
+            }
+        }
+    }
+}
+
+/// Splits `[x0, y0, …, x7, y7]` (two registers) into x and y.
+///
+/// # Safety
+/// The CPU must have AVX-512F.
+#[inline]
+#[target_feature(enable = "avx512f")]
+pub fn split(a: __m512d, b: __m512d) -> (__m512d, __m512d) {
+    let ix = _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0);
+    let iy = _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1);
+    (
+        _mm512_permutex2var_pd(a, ix, b),
+        _mm512_permutex2var_pd(a, iy, b),
+    )
 }
 
 /// The separations `(dx, dy)` of eight pairs by minimum image: the
@@ -91,6 +228,54 @@ fn round_half_away(q: __m512d) -> __m512d {
 mod tests {
     use super::*;
     use crate::config::DomainKind;
+
+    #[test]
+    fn loads_fetch_what_gathers_fetch() {
+        if !available() {
+            return;
+        }
+        let v: Vec<f64> = (0..64).map(|k| k as f64 * 1.5 - 7.0).collect();
+        let w: Vec<i32> = (0..40).map(|k| k * 7 - 3).collect();
+        let lanes = |a: __m512d| {
+            let mut o = [0.0f64; 8];
+            // SAFETY: the array holds 8 values.
+            unsafe { _mm512_storeu_pd(o.as_mut_ptr(), a) };
+            o.map(f64::to_bits)
+        };
+        let ints = |a: __m256i| {
+            let mut o = [0i32; 8];
+            // SAFETY: the array holds 8 values.
+            unsafe { _mm256_storeu_si256(o.as_mut_ptr() as *mut __m256i, a) };
+            o
+        };
+        for mask in [0xffu8, 0x00, 0xa5, 0x01, 0x80, 0x7e] {
+            // SAFETY: AVX-512 checked; unmasked indices are within `v`
+            // (beads 0 .. 32), `w` (0 .. 40) and `w`'s bytes (0 .. 157).
+            unsafe {
+                let idx = _mm256_setr_epi32(3, 31, 0, 17, 5, 9, 30, 12);
+                let src = _mm256_set1_epi32(-9);
+                let (gx, gy) = fetch_xy(Fetch::Gather, v.as_ptr(), mask, idx);
+                let (lx, ly) = fetch_xy(Fetch::Loads, v.as_ptr(), mask, idx);
+                assert_eq!((lanes(gx), lanes(gy)), (lanes(lx), lanes(ly)), "{mask:#x}");
+                assert_eq!(
+                    lanes(gx)[0],
+                    if mask & 1 != 0 { 2.0f64.to_bits() } else { 0 }
+                );
+                let words = |how| fetch_u32::<4>(how, src, mask, idx, w.as_ptr());
+                assert_eq!(ints(words(Fetch::Gather)), ints(words(Fetch::Loads)));
+                let bytes = _mm256_setr_epi32(1, 150, 7, 0, 33, 61, 2, 99);
+                let at = |how| fetch_u32::<1>(how, src, mask, bytes, w.as_ptr());
+                assert_eq!(ints(at(Fetch::Gather)), ints(at(Fetch::Loads)));
+                assert_eq!(
+                    ints(at(Fetch::Loads))[7],
+                    if mask & 0x80 != 0 { 0xac00 } else { -9 }
+                );
+            }
+        }
+        // The probe checks that the two agree on its own data.
+        // SAFETY: AVX-512 checked.
+        let _ = unsafe { probe() };
+    }
 
     #[test]
     fn lanes_fold_as_delta() {

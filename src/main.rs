@@ -87,6 +87,12 @@ enum Command {
         /// AVX-512 loop, which is used by default where the CPU has it).
         #[arg(long)]
         scalar: bool,
+        /// How the eight-lane loop fetches scattered values: `gathers` (the
+        /// CPU's gather instructions), `loads` (eight plain loads) or
+        /// `fastest` (timed once at start; also set by CEDEM_FETCH). The
+        /// same bits every way.
+        #[arg(long, default_value = "fastest", value_parser = ["fastest", "gathers", "loads"])]
+        fetch: String,
     },
     /// Export the benchmark tissue of about N beads for LAMMPS (data file,
     /// input script, contact table) with cedem's forces at step 0.
@@ -207,6 +213,7 @@ fn main() -> ExitCode {
             scenario,
             growing,
             scalar,
+            fetch,
         } => {
             let base = match base_scenario(scenario.as_deref()) {
                 Ok(s) => s,
@@ -214,6 +221,11 @@ fn main() -> ExitCode {
             };
             let terms = cedem::forces::Terms {
                 lanes: !scalar,
+                fetch: match fetch.as_str() {
+                    "gathers" => Some(cedem::forces::Fetch::Gather),
+                    "loads" => Some(cedem::forces::Fetch::Loads),
+                    _ => None,
+                },
                 ..Default::default()
             };
             let run = if growing {
@@ -586,14 +598,19 @@ fn load(path: &Path, set: &[String]) -> Result<Scenario, ExitCode> {
     Ok(s)
 }
 
-/// Which force loop a simulation's step takes, for the bench report.
-fn force_loop(sim: &cedem::simulation::Simulation) -> &'static str {
+/// Which force loop a simulation's step takes, for the bench report (and
+/// for the eight lanes, how they fetch scattered values).
+fn force_loop(sim: &cedem::simulation::Simulation) -> String {
     let lanes =
         cedem::forces::uses_lanes(&sim.model, &sim.neighbours, sim.tissue.n_beads(), sim.terms);
     if lanes {
-        "eight lanes (AVX-512)"
+        let fetch = sim
+            .terms
+            .fetch
+            .unwrap_or_else(cedem::forces::Fetch::fastest);
+        format!("eight lanes (AVX-512), {}", fetch.name())
     } else {
-        "bead by bead"
+        "bead by bead".into()
     }
 }
 

@@ -39,6 +39,10 @@ pub struct Terms {
     /// `false` keeps to the bead-by-bead loop: the same bits, slower (for
     /// comparisons: `cedem bench --scalar`).
     pub lanes: bool,
+    /// How the eight-lane loop fetches scattered values; `None`: the
+    /// faster way on this machine ([`Fetch::fastest`]). The same bits
+    /// either way (`cedem bench --fetch`).
+    pub fetch: Option<Fetch>,
 }
 
 impl Default for Terms {
@@ -47,6 +51,7 @@ impl Default for Terms {
             pressure: true,
             friction: true,
             lanes: true,
+            fetch: None,
         }
     }
 }
@@ -59,6 +64,43 @@ impl Terms {
             friction: false,
             ..self
         }
+    }
+}
+
+/// How the loops fetch eight values from eight places: by the CPU's gather
+/// instructions, or by eight plain loads assembled in a register. Both give
+/// the same values, so the same bits; which is faster depends on the
+/// machine (on CPUs whose microcode mitigates Gather Data Sampling a gather
+/// costs several times eight loads).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fetch {
+    /// `vgatherdpd` and `vpgatherdd`.
+    Gather,
+    /// Eight 16-byte (or 4-byte) loads.
+    Loads,
+}
+
+impl Fetch {
+    /// The name `cedem bench` reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fetch::Gather => "gathers",
+            Fetch::Loads => "loads",
+        }
+    }
+
+    /// The faster of the two on this machine, measured once per process
+    /// ([`crate::avx512::probe`]); `CEDEM_FETCH=gathers` or `CEDEM_FETCH=loads` sets it.
+    pub fn fastest() -> Fetch {
+        static CHOICE: std::sync::OnceLock<Fetch> = std::sync::OnceLock::new();
+        *CHOICE.get_or_init(|| match std::env::var("CEDEM_FETCH").as_deref() {
+            Ok("gathers") => Fetch::Gather,
+            Ok("loads") => Fetch::Loads,
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `probe` needs AVX-512F/VL, checked first.
+            _ if crate::avx512::available() => unsafe { crate::avx512::probe() },
+            _ => Fetch::Gather,
+        })
     }
 }
 
@@ -278,6 +320,7 @@ fn kernel(
             amplitude: noise_amp,
             cells,
         }),
+        fetch: terms.fetch.unwrap_or_else(Fetch::fastest),
         half: None,
     };
     #[cfg(not(target_arch = "x86_64"))]
@@ -293,9 +336,11 @@ fn kernel(
     if let Some(h) = half {
         let (first, second) = h.pairs();
         let blocks = first.len().div_ceil(8);
-        pairs.force.resize(16 * blocks, 0.0);
-        // Three bytes of padding: the loop reads the bits by 32-bit gathers.
-        pairs.near.resize(blocks + 3, 0);
+        pairs.force.resize((16 * blocks).max(16), 0.0);
+        // Three bytes of padding: the loop reads the bits by 32-bit gathers
+        // (and masked lanes of its plain loads read pair 0, so the force
+        // and the bytes hold it even when there is none).
+        pairs.near.resize((blocks + 3).max(4), 0);
         let e = base();
         pairs
             .force
@@ -515,61 +560,75 @@ mod tests {
     use crate::config::Scenario;
     use crate::simulation::Simulation;
 
-    /// Evaluates the kernel with and without the eight-lane loop on `sim`'s
-    /// state for every combination of terms and kick; asserts the same bits.
+    /// Every (pressure, friction, fetch) combination.
+    fn combinations(fetches: [Fetch; 2]) -> Vec<(bool, bool, Fetch)> {
+        let mut v = Vec::new();
+        for pressure in [true, false] {
+            for friction in [true, false] {
+                for &f in &fetches {
+                    v.push((pressure, friction, f));
+                }
+            }
+        }
+        v
+    }
+
+    /// Evaluates the kernel with and without the eight-lane loop (fetching
+    /// by gathers and by loads) on `sim`'s state for every combination of
+    /// terms and kick; asserts the same bits.
     fn assert_lanes_agree(sim: &Simulation) {
         let seed = sim.scenario.run.seed;
         let h = 0.37 * sim.model.dt;
-        for pressure in [true, false] {
-            for friction in [true, false] {
-                let terms = Terms {
-                    pressure,
-                    friction,
-                    lanes: true,
+        let fetches = [Fetch::Gather, Fetch::Loads];
+        for (pressure, friction, fetch) in combinations(fetches) {
+            let terms = Terms {
+                pressure,
+                friction,
+                lanes: true,
+                fetch: Some(fetch),
+            };
+            let scalar = Terms {
+                lanes: false,
+                ..terms
+            };
+            let kicks = if velocity_coupled(&sim.model, terms) {
+                vec![None]
+            } else {
+                vec![None, Some(h)]
+            };
+            for kick in kicks {
+                let mut a = sim.tissue.clone();
+                kernel(
+                    &mut a,
+                    &sim.model,
+                    &sim.neighbours,
+                    seed,
+                    scalar,
+                    kick,
+                    &mut PairForces::default(),
+                );
+                let mut b = sim.tissue.clone();
+                kernel(
+                    &mut b,
+                    &sim.model,
+                    &sim.neighbours,
+                    seed,
+                    terms,
+                    kick,
+                    &mut PairForces::default(),
+                );
+                assert!(a.force.iter().any(|f| *f != DVec2::ZERO));
+                assert!(a.contact.iter().any(|f| *f != DVec2::ZERO));
+                let bits = |v: &[DVec2]| -> Vec<[u64; 2]> {
+                    v.iter().map(|p| [p.x.to_bits(), p.y.to_bits()]).collect()
                 };
-                let scalar = Terms {
-                    lanes: false,
-                    ..terms
-                };
-                let kicks = if velocity_coupled(&sim.model, terms) {
-                    vec![None]
-                } else {
-                    vec![None, Some(h)]
-                };
-                for kick in kicks {
-                    let mut a = sim.tissue.clone();
-                    kernel(
-                        &mut a,
-                        &sim.model,
-                        &sim.neighbours,
-                        seed,
-                        scalar,
-                        kick,
-                        &mut PairForces::default(),
-                    );
-                    let mut b = sim.tissue.clone();
-                    kernel(
-                        &mut b,
-                        &sim.model,
-                        &sim.neighbours,
-                        seed,
-                        terms,
-                        kick,
-                        &mut PairForces::default(),
-                    );
-                    assert!(a.force.iter().any(|f| *f != DVec2::ZERO));
-                    assert!(a.contact.iter().any(|f| *f != DVec2::ZERO));
-                    let bits = |v: &[DVec2]| -> Vec<[u64; 2]> {
-                        v.iter().map(|p| [p.x.to_bits(), p.y.to_bits()]).collect()
-                    };
-                    assert_eq!(bits(&a.force), bits(&b.force), "forces, {terms:?} {kick:?}");
-                    assert_eq!(
-                        bits(&a.contact),
-                        bits(&b.contact),
-                        "contacts, {terms:?} {kick:?}"
-                    );
-                    assert_eq!(bits(&a.vel), bits(&b.vel), "velocities, {terms:?} {kick:?}");
-                }
+                assert_eq!(bits(&a.force), bits(&b.force), "forces, {terms:?} {kick:?}");
+                assert_eq!(
+                    bits(&a.contact),
+                    bits(&b.contact),
+                    "contacts, {terms:?} {kick:?}"
+                );
+                assert_eq!(bits(&a.vel), bits(&b.vel), "velocities, {terms:?} {kick:?}");
             }
         }
     }

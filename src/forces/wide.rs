@@ -21,8 +21,9 @@
 //! noise are added lane by lane with their scalar formulas, in their place
 //! in the sum.
 
+use super::Fetch;
 use super::{bending, bonds, contact, noise, walls};
-use crate::avx512::{gather_xy, min_image};
+use crate::avx512::{fetch_u32, fetch_xy, min_image, split};
 use crate::model::{Domain, Model};
 use crate::neighbours::{ENTRY_INDEX, HalfList, NO_ENTRY, PARTNER, SAME_RING};
 use glam::DVec2;
@@ -78,6 +79,9 @@ pub(super) struct Eight<'a> {
     /// Whether the domain's walls push.
     pub walls: bool,
     pub noise: Option<Noise<'a>>,
+    /// How scattered values are fetched: gathers or plain loads (the same
+    /// values; [`Fetch::fastest`]).
+    pub fetch: Fetch,
     /// The half list and the forces of its pairs ([`pair_forces`]), when
     /// the contacts are summed from them instead of computed per row.
     pub half: Option<Half<'a>>,
@@ -111,18 +115,6 @@ pub(super) fn supported(model: &Model, beads: usize, stride: usize) -> bool {
         && crate::avx512::available()
 }
 
-/// Splits `[x0, y0, …, x7, y7]` (two registers) into x and y.
-#[inline]
-#[target_feature(enable = "avx512f")]
-fn split(a: __m512d, b: __m512d) -> (__m512d, __m512d) {
-    let ix = _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0);
-    let iy = _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1);
-    (
-        _mm512_permutex2var_pd(a, ix, b),
-        _mm512_permutex2var_pd(a, iy, b),
-    )
-}
-
 /// The inverse of [`split`].
 #[inline]
 #[target_feature(enable = "avx512f")]
@@ -144,6 +136,7 @@ fn join(x: __m512d, y: __m512d) -> (__m512d, __m512d) {
 #[inline]
 #[target_feature(enable = "avx512f,avx512vl")]
 unsafe fn neighbours_along(
+    how: Fetch,
     v: &[f64],
     i0: usize,
     shift: isize,
@@ -153,7 +146,7 @@ unsafe fn neighbours_along(
     let first = i0 as isize + shift;
     if first < 0 || (first as usize + 8) * 2 > v.len() {
         // SAFETY: by the caller's contract.
-        return unsafe { gather_xy(v.as_ptr(), 0xff, idx) };
+        return unsafe { fetch_xy(how, v.as_ptr(), 0xff, idx) };
     }
     let along = _mm256_add_epi32(beads, _mm256_set1_epi32(shift as i32));
     let odd = _mm256_cmpneq_epi32_mask(idx, along);
@@ -164,10 +157,10 @@ unsafe fn neighbours_along(
         if odd == 0 {
             return (x, y);
         }
-        let i2 = _mm256_slli_epi32::<1>(idx);
+        let (xo, yo) = fetch_xy(how, v.as_ptr(), odd, idx);
         (
-            _mm512_mask_i32gather_pd::<8>(x, odd, i2, v.as_ptr()),
-            _mm512_mask_i32gather_pd::<8>(y, odd, i2, v.as_ptr().add(1)),
+            _mm512_mask_mov_pd(x, odd, xo),
+            _mm512_mask_mov_pd(y, odd, yo),
         )
     }
 }
@@ -297,7 +290,7 @@ unsafe fn add_friction(
         return;
     }
     // SAFETY: by the caller's contract.
-    let (vxj, vyj) = unsafe { gather_xy(e.vel.as_ptr(), rub, j) };
+    let (vxj, vyj) = unsafe { fetch_xy(e.fetch, e.vel.as_ptr(), rub, j) };
     let (ux, uy) = (_mm512_sub_pd(vxi, vxj), _mm512_sub_pd(vyi, vyj));
     let dot = _mm512_add_pd(_mm512_mul_pd(ux, tx), _mm512_mul_pd(uy, ty));
     let c = _mm512_mul_pd(neg(mu), dot);
@@ -360,8 +353,8 @@ pub(super) unsafe fn pair_forces(
         unsafe {
             let ii = _mm256_maskz_loadu_epi32(m, first.as_ptr().add(p) as *const i32);
             let jj = _mm256_maskz_loadu_epi32(m, second.as_ptr().add(p) as *const i32);
-            let (xi, yi) = gather_xy(e.pos.as_ptr(), m, ii);
-            let (xj, yj) = gather_xy(e.pos.as_ptr(), m, jj);
+            let (xi, yi) = fetch_xy(e.fetch, e.pos.as_ptr(), m, ii);
+            let (xj, yj) = fetch_xy(e.fetch, e.pos.as_ptr(), m, jj);
             let (dx, dy) = min_image(e.domain, m, _mm512_sub_pd(xi, xj), _mm512_sub_pd(yi, yj));
             let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
             let close = m & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, rc2);
@@ -370,8 +363,8 @@ pub(super) unsafe fn pair_forces(
                 Some(k) => keep(close, _mm512_set1_pd(k)),
                 None => {
                     let zero = _mm256_setzero_si256();
-                    let ti = _mm256_mmask_i32gather_epi32::<4>(zero, close, ii, types);
-                    let tj = _mm256_mmask_i32gather_epi32::<4>(zero, close, jj, types);
+                    let ti = fetch_u32::<4>(e.fetch, zero, close, ii, types);
+                    let tj = fetch_u32::<4>(e.fetch, zero, close, jj, types);
                     let law = _mm256_add_epi32(_mm256_mullo_epi32(ti, nt), tj);
                     table(e.adhesion, small, close, law)
                 }
@@ -433,7 +426,7 @@ unsafe fn half_contacts(
             let pair = valid & !same;
             let partner = pair & _mm256_test_epi32_mask(en, partner_bit);
             let p = _mm256_and_si256(en, _mm256_set1_epi32(ENTRY_INDEX as i32));
-            let (cx, cy) = gather_xy(h.force.as_ptr(), pair, p);
+            let (cx, cy) = fetch_xy(e.fetch, h.force.as_ptr(), pair, p);
             let flip = |c: __m512d| {
                 _mm512_castsi512_pd(_mm512_mask_xor_epi64(
                     _mm512_castpd_si512(c),
@@ -446,7 +439,8 @@ unsafe fn half_contacts(
             fcy = _mm512_mask_add_pd(fcy, pair, fcy, flip(cy));
             if e.friction_on {
                 // Pairs in range: bit `p % 8` of byte `p / 8`.
-                let bytes = _mm256_mmask_i32gather_epi32::<1>(
+                let bytes = fetch_u32::<1>(
+                    e.fetch,
                     _mm256_setzero_si256(),
                     pair,
                     _mm256_srli_epi32::<3>(p),
@@ -458,22 +452,20 @@ unsafe fn half_contacts(
                     continue;
                 }
                 // The partner: the pair's other bead.
-                let j = _mm256_mmask_i32gather_epi32::<4>(
+                let j = fetch_u32::<4>(
+                    e.fetch,
                     _mm256_setzero_si256(),
                     close & !partner,
                     p,
                     second.as_ptr() as *const i32,
                 );
-                let j = _mm256_mmask_i32gather_epi32::<4>(
-                    j,
-                    close & partner,
-                    p,
-                    first.as_ptr() as *const i32,
-                );
+                let j =
+                    fetch_u32::<4>(e.fetch, j, close & partner, p, first.as_ptr() as *const i32);
                 let mu = match e.friction_all {
                     Some(mu) => keep(close, _mm512_set1_pd(mu)),
                     None => {
-                        let tj = _mm256_mmask_i32gather_epi32::<4>(
+                        let tj = fetch_u32::<4>(
+                            e.fetch,
                             _mm256_setzero_si256(),
                             close,
                             j,
@@ -561,13 +553,14 @@ unsafe fn row_contacts(
         for t in 0..longest {
             let tv = _mm256_set1_epi32(t as i32);
             let valid = _mm256_cmpgt_epu32_mask(count, tv);
-            let j = _mm256_mmask_i32gather_epi32::<4>(
+            let j = fetch_u32::<4>(
+                e.fetch,
                 _mm256_setzero_si256(),
                 valid,
                 _mm256_add_epi32(row, tv),
                 e.list.as_ptr() as *const i32,
             );
-            let (xj, yj) = gather_xy(e.pos.as_ptr(), valid, j);
+            let (xj, yj) = fetch_xy(e.fetch, e.pos.as_ptr(), valid, j);
             let (dx, dy) = min_image(
                 e.domain,
                 valid,
@@ -585,7 +578,8 @@ unsafe fn row_contacts(
             // Adhesion stiffness and friction of each lane's pair of types
             // (the types looked up only where a table has two values).
             let law = if by_type {
-                let tj = _mm256_mmask_i32gather_epi32::<4>(
+                let tj = fetch_u32::<4>(
+                    e.fetch,
                     _mm256_setzero_si256(),
                     other,
                     j,
@@ -676,8 +670,8 @@ pub(super) unsafe fn eight(
             _mm256_set1_epi32(i0 as i32),
             _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0),
         );
-        let (xp, yp) = neighbours_along(e.pos, i0, -1, prev, beads);
-        let (xn, yn) = neighbours_along(e.pos, i0, 1, next, beads);
+        let (xp, yp) = neighbours_along(e.fetch, e.pos, i0, -1, prev, beads);
+        let (xn, yn) = neighbours_along(e.fetch, e.pos, i0, 1, next, beads);
         // Each bead's type's K, l0 and P: a permutation of the per-type
         // registers for up to 8 types, else read lane by lane.
         let (k, l0, pressure) = match &e.type_params8 {
