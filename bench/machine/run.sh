@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The machine facts docs/performance.md quotes: clock rate of one core, triad bandwidth,
-# the throughput of the 8-lane square root and division.
+# the throughput of the 8-lane square root and division, and of an 8-lane gather.
 set -euo pipefail
 cd "$(dirname "$0")"
 d=$(mktemp -d)
 gcc -O1 clock.c -o "$d/clock" && "$d/clock"
 gcc -O2 -fopenmp triad.c -o "$d/triad" && "$d/triad"
 gcc -O2 -mavx512f divider.c -o "$d/divider" && "$d/divider"
+gcc -O2 -mavx512f -mavx512dq gather.c -o "$d/gather" && "$d/gather"
