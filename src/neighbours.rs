@@ -116,6 +116,22 @@ impl CellGrid {
     /// it, in the same order, joined the same way.
     #[inline]
     pub fn for_each_bin_around(&self, b: usize, mut f: impl FnMut(&[u32])) {
+        let (nx, ny) = (self.nx, self.ny);
+        let (x, y) = (b % nx, b / nx);
+        if x >= 1 && x + 1 < nx && y >= 1 && y + 1 < ny {
+            // Away from the edges: the three bins of each row are adjacent,
+            // one slice per row, as the general path below joins them.
+            for row in [b - nx, b, b + nx] {
+                f(&self.beads[self.start[row - 1] as usize..self.start[row + 2] as usize]);
+            }
+            return;
+        }
+        self.for_each_bin_by_stencil(b, f);
+    }
+
+    /// [`CellGrid::for_each_bin_around`] by the general stencil: any bin,
+    /// wrapped where periodic, adjacent bins joined.
+    fn for_each_bin_by_stencil(&self, b: usize, mut f: impl FnMut(&[u32])) {
         let b = b as u32;
         let (bx, by) = ((b % self.nx as u32) as i64, (b / self.nx as u32) as i64);
         let (nx, ny) = (self.nx as i64, self.ny as i64);
@@ -1114,6 +1130,31 @@ mod tests {
             .collect();
         v.sort();
         v
+    }
+
+    #[test]
+    fn interior_bins_give_the_stencils_slices() {
+        let domain = Domain {
+            kind: DomainKind::Periodic,
+            size: DVec2::new(3.0, 2.0),
+            wall_stiffness: 0.0,
+            wall_range: 0.0,
+        };
+        let mut s = Stream::new(5, Event::Placement, 0, 0);
+        let pos: Vec<DVec2> = (0..900)
+            .map(|_| DVec2::new(s.uniform(), s.uniform()) * domain.size)
+            .collect();
+        for kind in [DomainKind::Periodic, DomainKind::Open] {
+            let mut grid = CellGrid::default();
+            grid.build(&pos, &Domain { kind, ..domain }, 0.19);
+            assert!(grid.nx > 3 && grid.ny > 3);
+            for b in 0..grid.bins() {
+                let (mut fast, mut general) = (vec![], vec![]);
+                grid.for_each_bin_around(b, |s| fast.push(s.to_vec()));
+                grid.for_each_bin_by_stencil(b, |s| general.push(s.to_vec()));
+                assert_eq!(fast, general, "{kind:?} bin {b}");
+            }
+        }
     }
 
     #[test]
