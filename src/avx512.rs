@@ -92,16 +92,26 @@ pub unsafe fn fetch_xy(
         match how {
             Fetch::Gather => gather_xy(v, mask, idx),
             Fetch::Loads => {
-                let mut at = [0u32; 8];
-                _mm256_storeu_si256(
-                    at.as_mut_ptr() as *mut __m256i,
-                    _mm256_maskz_mov_epi32(mask, idx),
-                );
-                let (x, y) = load_xy(v, &at);
+                let (x, y) = load_xy(v, &lanes_of(mask, idx));
                 (_mm512_maskz_mov_pd(mask, x), _mm512_maskz_mov_pd(mask, y))
             }
         }
     }
+}
+
+/// The lanes of `idx`, masked lanes 0 (where the plain loads read).
+#[inline]
+#[target_feature(enable = "avx512f,avx512vl")]
+fn lanes_of(mask: __mmask8, idx: __m256i) -> [i32; 8] {
+    let mut at = [0i32; 8];
+    // SAFETY: the array holds 8 values.
+    unsafe {
+        _mm256_storeu_si256(
+            at.as_mut_ptr() as *mut __m256i,
+            _mm256_maskz_mov_epi32(mask, idx),
+        )
+    };
+    at
 }
 
 /// `x` and `y` of the beads `at` by eight 16-byte loads.
@@ -110,9 +120,9 @@ pub unsafe fn fetch_xy(
 /// The CPU must have AVX-512F; `2i + 1 < v.len()` for every `i` of `at`.
 #[inline]
 #[target_feature(enable = "avx512f")]
-pub unsafe fn load_xy(v: *const f64, at: &[u32; 8]) -> (__m512d, __m512d) {
+unsafe fn load_xy(v: *const f64, at: &[i32; 8]) -> (__m512d, __m512d) {
     // SAFETY: by the caller's contract.
-    let l = |k: usize| unsafe { _mm_castpd_ps(_mm_loadu_pd(v.add(2 * at[k] as usize))) };
+    let l = |k: usize| unsafe { _mm_castpd_ps(_mm_loadu_pd(v.add(2 * at[k] as u32 as usize))) };
     let four = |k: usize| {
         let a = _mm512_insertf32x4::<1>(_mm512_castps128_ps512(l(k)), l(k + 1));
         let a = _mm512_insertf32x4::<2>(a, l(k + 2));
@@ -141,11 +151,7 @@ pub unsafe fn fetch_u32<const SCALE: i32>(
         match how {
             Fetch::Gather => _mm256_mmask_i32gather_epi32::<SCALE>(src, mask, idx, base),
             Fetch::Loads => {
-                let mut at = [0i32; 8];
-                _mm256_storeu_si256(
-                    at.as_mut_ptr() as *mut __m256i,
-                    _mm256_maskz_mov_epi32(mask, idx),
-                );
+                let at = lanes_of(mask, idx);
                 let b = base as *const u8;
                 let l = |k: usize| {
                     (b.offset(at[k] as isize * SCALE as isize) as *const i32).read_unaligned()

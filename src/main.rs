@@ -604,11 +604,7 @@ fn force_loop(sim: &cedem::simulation::Simulation) -> String {
     let lanes =
         cedem::forces::uses_lanes(&sim.model, &sim.neighbours, sim.tissue.n_beads(), sim.terms);
     if lanes {
-        let fetch = sim
-            .terms
-            .fetch
-            .unwrap_or_else(cedem::forces::Fetch::fastest);
-        format!("eight lanes (AVX-512), {}", fetch.name())
+        format!("eight lanes (AVX-512), {}", sim.terms.fetching().name())
     } else {
         "bead by bead".into()
     }

@@ -57,6 +57,12 @@ impl Default for Terms {
 }
 
 impl Terms {
+    /// How the eight-lane loop fetches: `fetch`, or the faster way on this
+    /// machine where it is not set.
+    pub fn fetching(&self) -> Fetch {
+        self.fetch.unwrap_or_else(Fetch::fastest)
+    }
+
     /// All terms but friction and pressure (the LAMMPS comparison's physics).
     pub fn without_friction_pressure(self) -> Terms {
         Terms {
@@ -281,6 +287,14 @@ fn kernel(
     #[cfg(target_arch = "x86_64")]
     let (list, count, stride) = nl.rows();
     let wide_ok = uses_lanes(model, nl, pos.len(), terms);
+    // The tables as the lanes read them, once per call (`base` is called
+    // for each pass).
+    #[cfg(target_arch = "x86_64")]
+    let (adhesion, friction, type_params8) = (
+        wide::PairTable::new(&model.adhesion),
+        wide::PairTable::new(&model.friction),
+        wide::small_type_params(&model.types),
+    );
     #[cfg(target_arch = "x86_64")]
     let base = || wide::Eight {
         pos: flat(pos),
@@ -294,13 +308,9 @@ fn kernel(
         count,
         stride,
         types: &model.types,
-        adhesion: &model.adhesion,
-        friction: &model.friction,
-        adhesion8: wide::small_table(&model.adhesion),
-        friction8: wide::small_table(&model.friction),
-        adhesion_all: wide::uniform(&model.adhesion),
-        friction_all: wide::uniform(&model.friction),
-        type_params8: wide::small_type_params(&model.types),
+        adhesion,
+        friction,
+        type_params8,
         nt,
         repulsion_stiffness: model.repulsion_stiffness,
         repulsion_range: model.repulsion_range,
@@ -320,7 +330,7 @@ fn kernel(
             amplitude: noise_amp,
             cells,
         }),
-        fetch: terms.fetch.unwrap_or_else(Fetch::fastest),
+        fetch: terms.fetching(),
         half: None,
     };
     #[cfg(not(target_arch = "x86_64"))]

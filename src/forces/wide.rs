@@ -48,16 +48,8 @@ pub(super) struct Eight<'a> {
     pub stride: usize,
     pub types: &'a [crate::model::TypeParams],
     /// Per type pair (`ti·nt + tj`): adhesion stiffness, friction.
-    pub adhesion: &'a [f64],
-    pub friction: &'a [f64],
-    /// The same tables padded to one register, when they fit
-    /// ([`small_table`]).
-    pub adhesion8: Option<[f64; 8]>,
-    pub friction8: Option<[f64; 8]>,
-    /// The one value of each table, where every type pair has it
-    /// ([`uniform`]): the loops then look up no types.
-    pub adhesion_all: Option<f64>,
-    pub friction_all: Option<f64>,
+    pub adhesion: PairTable<'a>,
+    pub friction: PairTable<'a>,
     /// Each type's stiffness, rest length and pressure, zero-padded to one
     /// register each, when there are at most 8 types.
     pub type_params8: Option<[[f64; 8]; 3]>,
@@ -227,20 +219,60 @@ pub(super) fn small_type_params(types: &[crate::model::TypeParams]) -> Option<[[
     })
 }
 
-/// `t[law]` in the lanes of `mask` (zero elsewhere): a permutation of the
-/// register copy when the table has one, else a gather.
-///
-/// # Safety
-/// Every unmasked `law` must index `t`.
-#[inline]
-#[target_feature(enable = "avx512f")]
-unsafe fn table(t: &[f64], reg: Option<__m512d>, mask: __mmask8, law: __m256i) -> __m512d {
-    match reg {
-        Some(r) => _mm512_maskz_permutexvar_pd(mask, _mm512_cvtepu32_epi64(law), r),
-        // SAFETY: by the caller's contract.
-        None => unsafe {
-            _mm512_mask_i32gather_pd::<8>(_mm512_setzero_pd(), mask, law, t.as_ptr())
-        },
+/// A type-pair table (`ti·nt + tj`) as the lanes read it: its values, a
+/// copy padded to one register where it fits one ([`small_table`]), and its
+/// one value where every pair has it ([`uniform`]).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct PairTable<'a> {
+    values: &'a [f64],
+    reg: Option<[f64; 8]>,
+    all: Option<f64>,
+}
+
+impl<'a> PairTable<'a> {
+    pub(super) fn new(values: &'a [f64]) -> PairTable<'a> {
+        PairTable {
+            values,
+            reg: small_table(values),
+            all: uniform(values),
+        }
+    }
+
+    /// Whether a lookup needs the pair's types (the table has two values).
+    fn by_type(&self) -> bool {
+        self.all.is_none()
+    }
+
+    /// `t[law]` in the lanes of `mask` (zero elsewhere): the one value
+    /// where the table has one (`law` is not computed then), else a
+    /// permutation of the register copy, else a gather.
+    ///
+    /// # Safety
+    /// Every unmasked lane of `law()` must index the table.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn lookup(&self, mask: __mmask8, law: impl FnOnce() -> __m256i) -> __m512d {
+        if let Some(v) = self.all {
+            return keep(mask, _mm512_set1_pd(v));
+        }
+        let law = law();
+        // SAFETY: the array holds 8 values; the gather by the caller's
+        // contract.
+        unsafe {
+            match &self.reg {
+                Some(r) => _mm512_maskz_permutexvar_pd(
+                    mask,
+                    _mm512_cvtepu32_epi64(law),
+                    _mm512_loadu_pd(r.as_ptr()),
+                ),
+                None => _mm512_mask_i32gather_pd::<8>(
+                    _mm512_setzero_pd(),
+                    mask,
+                    law,
+                    self.values.as_ptr(),
+                ),
+            }
+        }
     }
 }
 
@@ -332,10 +364,6 @@ pub(super) unsafe fn pair_forces(
 ) {
     assert!(first.len() == second.len() && out.len() == 16 * near.len());
     assert!(p0 + 8 * near.len() < first.len() + 8);
-    let small = e.adhesion8.map(|a| {
-        // SAFETY: the array holds 8 values.
-        unsafe { _mm512_loadu_pd(a.as_ptr()) }
-    });
     let (rc2, k_r, r_r, r_a) = (
         _mm512_set1_pd(e.rc2),
         _mm512_set1_pd(e.repulsion_stiffness),
@@ -359,16 +387,12 @@ pub(super) unsafe fn pair_forces(
             let r2 = _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy));
             let close = m & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, rc2);
             *near = close;
-            let ka = match e.adhesion_all {
-                Some(k) => keep(close, _mm512_set1_pd(k)),
-                None => {
-                    let zero = _mm256_setzero_si256();
-                    let ti = fetch_u32::<4>(e.fetch, zero, close, ii, types);
-                    let tj = fetch_u32::<4>(e.fetch, zero, close, jj, types);
-                    let law = _mm256_add_epi32(_mm256_mullo_epi32(ti, nt), tj);
-                    table(e.adhesion, small, close, law)
-                }
-            };
+            let ka = e.adhesion.lookup(close, || {
+                let zero = _mm256_setzero_si256();
+                let ti = fetch_u32::<4>(e.fetch, zero, close, ii, types);
+                let tj = fetch_u32::<4>(e.fetch, zero, close, jj, types);
+                _mm256_add_epi32(_mm256_mullo_epi32(ti, nt), tj)
+            });
             let ra = keep(close, r_a);
             let (s, r_ok) = contact_law(r2, (k_r, r_r), (ka, ra));
             let ok = close & r_ok;
@@ -411,7 +435,6 @@ unsafe fn half_contacts(
     unsafe {
         let zero = _mm512_setzero_pd();
         let row_law = _mm256_mullo_epi32(ti, _mm256_set1_epi32(e.nt as i32));
-        let small = e.friction8.map(|f| _mm512_loadu_pd(f.as_ptr()));
         let (same_bit, partner_bit) = (
             _mm256_set1_epi32(SAME_RING as i32),
             _mm256_set1_epi32(PARTNER as i32),
@@ -461,19 +484,16 @@ unsafe fn half_contacts(
                 );
                 let j =
                     fetch_u32::<4>(e.fetch, j, close & partner, p, first.as_ptr() as *const i32);
-                let mu = match e.friction_all {
-                    Some(mu) => keep(close, _mm512_set1_pd(mu)),
-                    None => {
-                        let tj = fetch_u32::<4>(
-                            e.fetch,
-                            _mm256_setzero_si256(),
-                            close,
-                            j,
-                            e.bead_type.as_ptr() as *const i32,
-                        );
-                        table(e.friction, small, close, _mm256_add_epi32(row_law, tj))
-                    }
-                };
+                let mu = e.friction.lookup(close, || {
+                    let tj = fetch_u32::<4>(
+                        e.fetch,
+                        _mm256_setzero_si256(),
+                        close,
+                        j,
+                        e.bead_type.as_ptr() as *const i32,
+                    );
+                    _mm256_add_epi32(row_law, tj)
+                });
                 let (vi, t) = ((vxi, vyi), (tx, ty));
                 add_friction(e, mu, close, j, vi, t, (&mut fcx, &mut fcy));
             }
@@ -544,12 +564,7 @@ unsafe fn row_contacts(
         let r_a = _mm512_set1_pd(e.adhesion_range);
         let (mut fcx, mut fcy) = (zero, zero);
         let row_law = _mm256_mullo_epi32(ti, _mm256_set1_epi32(e.nt as i32));
-        // Up to 8 type pairs (one or two types): the tables in registers.
-        let small = match (&e.adhesion8, &e.friction8) {
-            (Some(a), Some(f)) => Some((_mm512_loadu_pd(a.as_ptr()), _mm512_loadu_pd(f.as_ptr()))),
-            _ => None,
-        };
-        let by_type = e.adhesion_all.is_none() || (e.friction_on && e.friction_all.is_none());
+        let by_type = e.adhesion.by_type() || (e.friction_on && e.friction.by_type());
         for t in 0..longest {
             let tv = _mm256_set1_epi32(t as i32);
             let valid = _mm256_cmpgt_epu32_mask(count, tv);
@@ -589,10 +604,7 @@ unsafe fn row_contacts(
             } else {
                 _mm256_setzero_si256()
             };
-            let ka = match e.adhesion_all {
-                Some(k) => keep(other, _mm512_set1_pd(k)),
-                None => table(e.adhesion, small.map(|t| t.0), other, law),
-            };
+            let ka = e.adhesion.lookup(other, || law);
             let ra = keep(other, r_a);
             let (s, r_ok) = contact_law(r2, (k_r, r_r), (ka, ra));
             let cx = keep(r_ok, _mm512_mul_pd(dx, s));
@@ -603,10 +615,7 @@ unsafe fn row_contacts(
             fcx = _mm512_mask_add_pd(fcx, other, fcx, cx);
             fcy = _mm512_mask_add_pd(fcy, other, fcy, cy);
             if e.friction_on {
-                let mu = match e.friction_all {
-                    Some(mu) => keep(other, _mm512_set1_pd(mu)),
-                    None => table(e.friction, small.map(|t| t.1), other, law),
-                };
+                let mu = e.friction.lookup(other, || law);
                 let (vi, t) = ((vxi, vyi), (tx, ty));
                 add_friction(e, mu, other, j, vi, t, (&mut fcx, &mut fcy));
             }
