@@ -90,6 +90,8 @@ pub struct Growth {
     pub divisions: u64,
     /// Neighbour-list rebuilds during the timed steps.
     pub rebuilds: u64,
+    /// Of those, the partial ones ([`crate::neighbours::NeighbourList::update`]).
+    pub partial_rebuilds: u64,
     /// Wall seconds of those rebuilds (the cell grid, the rows, the half
     /// list).
     pub rebuild_seconds: f64,
@@ -110,6 +112,7 @@ impl Growth {
             beads: [self.beads[0], next.beads[1]],
             divisions: self.divisions + next.divisions,
             rebuilds: self.rebuilds + next.rebuilds,
+            partial_rebuilds: self.partial_rebuilds + next.partial_rebuilds,
             rebuild_seconds: self.rebuild_seconds + next.rebuild_seconds,
             bead_steps,
         }
@@ -120,6 +123,7 @@ impl Growth {
 pub fn time_growth(sim: &mut Simulation, steps: u64) -> Result<Growth, String> {
     let start = sim.tissue.n_beads();
     let (div0, reb0) = (sim.stats.divisions, sim.neighbours.rebuilds);
+    let partial0 = sim.neighbours.partial_rebuilds;
     let build0 = sim.neighbours.build_seconds;
     let mut bead_steps = 0.0;
     let t0 = Instant::now();
@@ -134,6 +138,7 @@ pub fn time_growth(sim: &mut Simulation, steps: u64) -> Result<Growth, String> {
         beads: [start, sim.tissue.n_beads()],
         divisions: sim.stats.divisions - div0,
         rebuilds: sim.neighbours.rebuilds - reb0,
+        partial_rebuilds: sim.neighbours.partial_rebuilds - partial0,
         rebuild_seconds: sim.neighbours.build_seconds - build0,
         bead_steps,
     })

@@ -36,42 +36,12 @@ impl CellGrid {
     pub fn build(&mut self, pos: &[DVec2], domain: &Domain, cutoff: f64) {
         let n = pos.len();
         self.periodic = domain.periodic();
-        if self.periodic {
-            self.origin = DVec2::ZERO;
-            self.nx = ((domain.size.x / cutoff).floor() as usize).max(1);
-            self.ny = ((domain.size.y / cutoff).floor() as usize).max(1);
-            self.bin = domain.size / DVec2::new(self.nx as f64, self.ny as f64);
-        } else {
-            let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
-            for &p in pos {
-                lo = lo.min(p);
-                hi = hi.max(p);
-            }
-            if n == 0 {
-                lo = DVec2::ZERO;
-                hi = DVec2::ONE;
-            }
-            let ext = (hi - lo).max(DVec2::splat(cutoff));
-            // Never more bins than ~4 per bead, whatever the spread.
-            let mut bin = cutoff;
-            while (ext.x / bin).ceil() * (ext.y / bin).ceil() > 4.0 * n.max(16) as f64 {
-                bin *= 1.5;
-            }
-            self.origin = lo;
-            self.nx = ((ext.x / bin).floor() as usize).max(1);
-            self.ny = ((ext.y / bin).floor() as usize).max(1);
-            self.bin = ext / DVec2::new(self.nx as f64, self.ny as f64) * (1.0 + 1e-12);
-        }
+        let bins = Bins::layout(pos, domain, cutoff);
+        (self.origin, self.bin, self.nx, self.ny) = (bins.origin, bins.bin, bins.nx, bins.ny);
         let nb = self.nx * self.ny;
         self.start.clear();
         self.start.resize(nb + 1, 0);
         self.bin_of.resize(n, 0);
-        let bins = Bins {
-            origin: self.origin,
-            bin: self.bin,
-            nx: self.nx,
-            ny: self.ny,
-        };
         self.bin_of
             .par_iter_mut()
             .zip(pos.par_iter())
@@ -91,6 +61,72 @@ impl CellGrid {
             self.beads[self.fill[b] as usize] = i as u32;
             self.fill[b] += 1;
         }
+    }
+
+    /// The bins as they are.
+    fn bins_now(&self) -> Bins {
+        Bins {
+            origin: self.origin,
+            bin: self.bin,
+            nx: self.nx,
+            ny: self.ny,
+        }
+    }
+
+    /// Whether [`CellGrid::build`] on `pos` would lay out the bins as they
+    /// are (the same origin, bin size and counts, bit for bit): in a
+    /// periodic box always, for the same box and cutoff; in an open domain
+    /// while the positions' bounding box is the one of the last build.
+    pub fn same_layout(&self, pos: &[DVec2], domain: &Domain, cutoff: f64) -> bool {
+        self.periodic == domain.periodic()
+            && self.start.len() == self.nx * self.ny + 1
+            && Bins::layout(pos, domain, cutoff) == self.bins_now()
+    }
+
+    /// The bin of bead `i`.
+    pub fn bin_of(&self, i: usize) -> usize {
+        self.bin_of[i] as usize
+    }
+
+    /// Moves bead `i` to the bin of position `p` (wrapped where periodic),
+    /// keeping every bin's beads in index order: the grid is then the one
+    /// [`CellGrid::build`] gives for the positions with bead `i` at `p`,
+    /// where the layout does not change ([`CellGrid::same_layout`]).
+    /// Shifts the beads between the two bins by one place.
+    pub fn move_bead(&mut self, i: usize, p: DVec2, domain: &Domain) {
+        let (old, new) = (
+            self.bin_of[i] as usize,
+            self.bins_now().index(domain.wrap(p)),
+        );
+        if old == new {
+            return;
+        }
+        let iu = i as u32;
+        let (s, e) = (self.start[old] as usize, self.start[old + 1] as usize);
+        let at = s + self.beads[s..e]
+            .iter()
+            .position(|&k| k == iu)
+            .expect("bead in the bin it is recorded in");
+        let (ns, ne) = (self.start[new] as usize, self.start[new + 1] as usize);
+        // Where `i` goes among the new bin's beads, in index order.
+        let q = ns + self.beads[ns..ne].partition_point(|&k| k < iu);
+        if new > old {
+            // `q > at`: the beads from `at + 1` to `q − 1` move down one
+            // place, `i` to `q − 1`; the bins after `old` up to `new`
+            // start one place earlier.
+            self.beads[at..q].rotate_left(1);
+            for b in old + 1..=new {
+                self.start[b] -= 1;
+            }
+        } else {
+            // `q ≤ at`: the beads from `q` to `at − 1` move up one place,
+            // `i` to `q`.
+            self.beads[q..=at].rotate_right(1);
+            for b in new + 1..=old {
+                self.start[b] += 1;
+            }
+        }
+        self.bin_of[i] = new as u32;
     }
 
     /// Calls `f(beads)` with the beads of the bins around bead `i`'s bin
@@ -169,7 +205,7 @@ impl CellGrid {
 }
 
 /// A grid's bins: where they start, their size and how many.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, PartialEq)]
 struct Bins {
     origin: DVec2,
     bin: DVec2,
@@ -178,12 +214,55 @@ struct Bins {
 }
 
 impl Bins {
+    /// The bins [`CellGrid::build`] lays over `pos`, no smaller than
+    /// `cutoff`: the periodic box divided evenly, or the positions'
+    /// bounding box in an open domain (at most ~4 bins per bead).
+    fn layout(pos: &[DVec2], domain: &Domain, cutoff: f64) -> Bins {
+        let n = pos.len();
+        if domain.periodic() {
+            let nx = ((domain.size.x / cutoff).floor() as usize).max(1);
+            let ny = ((domain.size.y / cutoff).floor() as usize).max(1);
+            return Bins {
+                origin: DVec2::ZERO,
+                bin: domain.size / DVec2::new(nx as f64, ny as f64),
+                nx,
+                ny,
+            };
+        }
+        let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        for &p in pos {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        if n == 0 {
+            lo = DVec2::ZERO;
+            hi = DVec2::ONE;
+        }
+        let ext = (hi - lo).max(DVec2::splat(cutoff));
+        // Never more bins than ~4 per bead, whatever the spread.
+        let mut bin = cutoff;
+        while (ext.x / bin).ceil() * (ext.y / bin).ceil() > 4.0 * n.max(16) as f64 {
+            bin *= 1.5;
+        }
+        let nx = ((ext.x / bin).floor() as usize).max(1);
+        let ny = ((ext.y / bin).floor() as usize).max(1);
+        Bins {
+            origin: lo,
+            bin: ext / DVec2::new(nx as f64, ny as f64) * (1.0 + 1e-12),
+            nx,
+            ny,
+        }
+    }
+
     /// The bin of a point (of the domain, wrapped where periodic).
     #[inline]
     fn index(&self, p: DVec2) -> usize {
         let q = (p - self.origin) / self.bin;
-        let ix = (q.x.floor().max(0.0) as usize).min(self.nx - 1);
-        let iy = (q.y.floor().max(0.0) as usize).min(self.ny - 1);
+        // `max(0) as usize` truncates toward zero: the floor of `max(q, 0)`,
+        // which is `floor(q).max(0)` for every `q` (NaN included), without
+        // a call to `floor`.
+        let ix = (q.x.max(0.0) as usize).min(self.nx - 1);
+        let iy = (q.y.max(0.0) as usize).min(self.ny - 1);
         iy * self.nx + ix
     }
 }
@@ -214,7 +293,7 @@ fn stencil(b: i64, n: i64, periodic: bool) -> [Option<i64>; 3] {
 }
 
 /// Which pairs the list keeps.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PairRule {
     /// List radius (contact range plus skin).
     pub cutoff: f64,
@@ -255,7 +334,28 @@ pub struct NeighbourList {
     /// where the CPU has AVX-512, for the force loop that computes each
     /// pair once).
     half: HalfList,
+    /// The pair rule of the last build (a partial rebuild keeps it).
+    rule: Option<PairRule>,
+    /// Of the rebuilds, how many were partial ([`NeighbourList::update`];
+    /// for benchmarks, no part of the state).
+    pub partial_rebuilds: u64,
+    /// A partial rebuild's scratch: the beads it moves, their bins before,
+    /// and the beads whose rows it refills.
+    movers: Vec<u32>,
+    old_bins: Vec<u32>,
+    affected: Vec<u32>,
 }
+
+/// A partial rebuild ([`NeighbourList::update`]) takes as movers the beads
+/// farther than this fraction of the skin from their reference positions.
+/// Half the skin is the limit that triggers a rebuild; moving also the
+/// beads past a quarter gives them room for as many steps again, instead of
+/// triggering the next rebuild a step later.
+pub const MOVER_FRACTION_OF_SKIN: f64 = 0.25;
+
+/// A partial rebuild is done while the movers are at most this fraction of
+/// the beads; with more, the whole list is rebuilt.
+pub const PARTIAL_REBUILD_LIMIT: f64 = 1.0 / 16.0;
 
 /// Ring distance between beads `i` and `j` of a ring of `n` beads stored contiguously.
 #[inline]
@@ -384,7 +484,7 @@ impl NeighbourList {
         };
         // The lanes' fill also counts the pairs each bead leads, for the
         // half list, while the row is in registers.
-        self.half.lead_offset.resize(n, 0);
+        self.half.led.resize(n, 0);
         loop {
             self.list.resize(n * self.stride, 0);
             let stride = self.stride;
@@ -393,7 +493,7 @@ impl NeighbourList {
                 let rows = wide::Rows {
                     list: Disjoint(self.list.as_mut_ptr()),
                     count: Disjoint(self.count.as_mut_ptr()),
-                    led: Disjoint(self.half.lead_offset.as_mut_ptr()),
+                    led: Disjoint(self.half.led.as_mut_ptr()),
                     stride,
                 };
                 (0..self.grid.bins())
@@ -420,7 +520,135 @@ impl NeighbourList {
         let mut half = std::mem::take(&mut self.half);
         half.build(self, bead_cell, fill.lanes);
         self.half = half;
+        self.rule = Some(rule);
         self.rebuilds += 1;
+        self.build_seconds += started.elapsed().as_secs_f64();
+    }
+
+    /// Brings the list up to date once some bead has moved more than half
+    /// the skin from its reference position (when
+    /// [`crate::integrator::Drifted::beyond`] says so): a partial rebuild
+    /// where few beads moved that far, else [`NeighbourList::build`].
+    ///
+    /// The partial rebuild gives only the movers (the beads farther than
+    /// [`MOVER_FRACTION_OF_SKIN`] of the skin from their references) new
+    /// reference positions, moves them in the cell grid, and refills the
+    /// rows of the beads in the bins around each mover's old and new bin,
+    /// which are all the rows a mover can enter, leave or change place in.
+    /// Every row is then what a full build on the reference positions
+    /// gives, entry for entry and in the same order, as is the half list
+    /// (rebuilt from the rows): the list stays a function of the reference
+    /// positions, the topology, the domain and the rule, so a checkpoint,
+    /// which saves the references, restores it exactly. The list stays
+    /// complete: every bead is within half the skin of its reference, so a
+    /// pair outside the list radius at the references is still farther
+    /// apart than the contact range. Where the movers are more than
+    /// [`PARTIAL_REBUILD_LIMIT`] of the beads, the bead count or the rule
+    /// changed, the open domain's bins would be laid out differently, or a
+    /// refilled row outgrows the stride, the whole list is rebuilt on the
+    /// current positions instead.
+    pub fn update(
+        &mut self,
+        pos: &[DVec2],
+        bead_cell: &[u32],
+        rings: &[Range<u32>],
+        domain: &Domain,
+        rule: PairRule,
+    ) {
+        let n = pos.len();
+        if self.reference.len() != n || self.count.len() != n || self.rule != Some(rule) {
+            return self.build(pos, bead_cell, rings, domain, rule);
+        }
+        let started = std::time::Instant::now();
+        let lim = (MOVER_FRACTION_OF_SKIN * self.skin).powi(2);
+        self.movers.clear();
+        let movers = pos
+            .iter()
+            .zip(&self.reference)
+            .enumerate()
+            .filter(|(_, (p, r))| (**p - **r).length_squared() > lim)
+            .map(|(i, _)| i as u32);
+        self.movers.extend(movers);
+        if self.movers.len() as f64 > PARTIAL_REBUILD_LIMIT * n as f64 {
+            return self.build(pos, bead_cell, rings, domain, rule);
+        }
+        for &m in &self.movers {
+            self.reference[m as usize] = pos[m as usize];
+        }
+        if !self.grid.same_layout(&self.reference, domain, rule.cutoff) {
+            return self.build(pos, bead_cell, rings, domain, rule);
+        }
+        // The grid as a build on the new references gives it.
+        self.old_bins.clear();
+        for &m in &self.movers {
+            let m = m as usize;
+            self.old_bins.push(self.grid.bin_of(m) as u32);
+            self.grid.move_bead(m, self.reference[m], domain);
+        }
+        // Rows a mover can be in, before or after: the beads of the bins
+        // around its old bin and around its new one.
+        self.affected.clear();
+        for (&m, &old) in self.movers.iter().zip(&self.old_bins) {
+            for b in [old as usize, self.grid.bin_of(m as usize)] {
+                let affected = &mut self.affected;
+                self.grid
+                    .for_each_bin_around(b, |beads| affected.extend_from_slice(beads));
+            }
+        }
+        self.affected.sort_unstable();
+        self.affected.dedup();
+        let fill = RowFill {
+            grid: &self.grid,
+            pos: &self.reference,
+            bead_cell,
+            rings,
+            domain,
+            rule,
+            lanes: !self.scalar && RowFill::lanes_available(n),
+        };
+        let stride = self.stride;
+        let (list, count, led) = (
+            Disjoint(self.list.as_mut_ptr()),
+            Disjoint(self.count.as_mut_ptr()),
+            Disjoint(self.half.led.as_mut_ptr()),
+        );
+        let overflow = self
+            .affected
+            .par_iter()
+            .with_min_len(64)
+            .map(|&i| {
+                let i = i as usize;
+                // SAFETY: `affected` holds each bead once, so each row,
+                // count and led count is written by one worker; the
+                // buffers hold `n` of each (checked above).
+                let row = unsafe { list.slice(i * stride, stride) };
+                #[cfg(target_arch = "x86_64")]
+                let (k, l) = if fill.lanes {
+                    // SAFETY: `lanes` is set only where the CPU has
+                    // AVX-512F/VL and indices fit; the grid is built on
+                    // `fill.pos`.
+                    unsafe { wide::fill_row(&fill, i, row) }
+                } else {
+                    (fill.scalar_row(i, row), 0)
+                };
+                #[cfg(not(target_arch = "x86_64"))]
+                let (k, l) = (fill.scalar_row(i, row), 0);
+                // SAFETY: as above.
+                unsafe {
+                    count.write(i, k.min(stride) as u32);
+                    led.write(i, l.min(u16::MAX as usize) as u16);
+                }
+                k > stride
+            })
+            .any(|over| over);
+        if overflow {
+            return self.build(pos, bead_cell, rings, domain, rule);
+        }
+        let mut half = std::mem::take(&mut self.half);
+        half.build(self, bead_cell, fill.lanes);
+        self.half = half;
+        self.rebuilds += 1;
+        self.partial_rebuilds += 1;
         self.build_seconds += started.elapsed().as_secs_f64();
     }
 
@@ -464,7 +692,7 @@ impl NeighbourList {
 /// eight-lane loop reads them: group `g` holds `steps` rows of eight, row
 /// `t` the `t`-th entry of each bead in lane order, [`NO_ENTRY`] past a
 /// bead's last; `steps` is the longest row of the group.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct HalfList {
     first: Vec<u32>,
     second: Vec<u32>,
@@ -472,6 +700,9 @@ pub struct HalfList {
     /// of each bead counted from its group's first.
     group_pairs: Vec<u32>,
     lead_offset: Vec<u16>,
+    /// The pairs each bead leads, as the row fill counted them (kept
+    /// between builds: a partial rebuild refills some rows only).
+    led: Vec<u16>,
     /// Start of each group's entries (`⌈n/8⌉ + 1` values).
     group_start: Vec<u32>,
     entries: Vec<u32>,
@@ -522,6 +753,18 @@ impl<T> Disjoint<T> {
         // SAFETY: by the caller's contract.
         unsafe { *self.0.add(k) = v };
     }
+
+    /// The `len` values from index `k`.
+    ///
+    /// # Safety
+    /// They are within the buffer, and no other worker touches them while
+    /// the slice lives.
+    #[inline]
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn slice(&self, k: usize, len: usize) -> &mut [T] {
+        // SAFETY: by the caller's contract.
+        unsafe { std::slice::from_raw_parts_mut(self.0.add(k), len) }
+    }
 }
 
 impl HalfList {
@@ -549,7 +792,7 @@ impl HalfList {
 
     /// Builds the half list of `nl`'s rows (complete, so symmetric: `j` is
     /// in `i`'s row exactly when `i` is in `j`'s) from the pairs each bead
-    /// leads as the row fill counted them into `lead_offset` (`counted`:
+    /// leads as the row fill counted them into `led` (`counted`:
     /// where the fill ran in lanes, so where the CPU has AVX-512), if every
     /// index fits the entry bits; otherwise marks it unbuilt.
     fn build(&mut self, nl: &NeighbourList, bead_cell: &[u32], counted: bool) {
@@ -579,15 +822,16 @@ impl HalfList {
         // pairs the beads before it in the group lead (`lead_offset[i]`,
         // converted from the counts here).
         self.group_pairs.resize(groups + 1, 0);
+        self.lead_offset.resize(n, 0);
         let fits = self.group_pairs[1..]
             .par_iter_mut()
             .zip(self.lead_offset.par_chunks_mut(8))
-            .all(|(c, offsets)| {
+            .zip(self.led.par_chunks(8))
+            .all(|((c, offsets), led)| {
                 let mut k = 0u32;
-                for o in offsets.iter_mut() {
-                    let led = *o as u32;
+                for (o, &led) in offsets.iter_mut().zip(led) {
                     *o = k as u16;
-                    k += led;
+                    k += led as u32;
                 }
                 *c = k;
                 k <= u16::MAX as u32
@@ -881,7 +1125,7 @@ mod wide {
     /// ([`RowFill::lanes_available`]); the grid must be built on `pos`;
     /// `bead_cell` and `rings` consistent.
     #[target_feature(enable = "avx512f,avx512vl")]
-    unsafe fn fill_row(f: &RowFill, i: usize, row: &mut [u32]) -> (usize, usize) {
+    pub(super) unsafe fn fill_row(f: &RowFill, i: usize, row: &mut [u32]) -> (usize, usize) {
         let b = Bead::new(f, i);
         let flat = f.pos.as_ptr() as *const f64;
         // SAFETY: every candidate is a bead index of `pos`.
@@ -1120,6 +1364,128 @@ mod tests {
             if std::ptr::eq(sim, &flat) {
                 assert!(same > 0, "flattened rings have same-ring entries");
             }
+        }
+    }
+
+    #[test]
+    fn a_partial_rebuild_gives_the_list_of_a_full_build() {
+        // A few beads moved past a quarter of the skin (some across bins),
+        // in a confluent tissue (every bead in contact) in its periodic box
+        // and in an open domain, and in a periodic mixture (pairs across
+        // the boundary), rows filled in lanes and bead by bead: the partial
+        // rebuild must give the grid, the rows and the half list that a
+        // full build on its reference positions gives, entry for entry.
+        use crate::config::Scenario;
+        let confluent = crate::bench::confluent_tissue(&Scenario::default(), 3000, 2);
+        let mut mixture = crate::bench::growing_tissue(&Scenario::default(), 3000, 3).unwrap();
+        for _ in 0..200 {
+            mixture.step().unwrap();
+        }
+        let open = Domain {
+            kind: DomainKind::Open,
+            ..confluent.model.domain
+        };
+        let mut s = Stream::new(7, Event::Placement, 0, 0);
+        for (sim, domain) in [
+            (&confluent, confluent.model.domain),
+            (&confluent, open),
+            (&mixture, mixture.model.domain),
+        ] {
+            let t = &sim.tissue;
+            let n = t.n_beads();
+            let skin = sim.neighbours.skin();
+            let (lo, hi) = t.pos.iter().fold(
+                (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+                |(lo, hi), &p| (lo.min(p), hi.max(p)),
+            );
+            for scalar in [false, true] {
+                let mut nl = NeighbourList::new(skin);
+                nl.scalar = scalar;
+                // Room for the rows a far jump lengthens (a row past the
+                // stride makes a full build instead).
+                nl.stride = 16;
+                let rule = sim.pair_rule();
+                nl.build(&t.pos, &t.bead_cell, &t.rings, &domain, rule);
+                // Two rounds of moves: 1% of the beads (away from the open
+                // tissue's edges, whose bounding box would change) by 0.3
+                // to 2 skins, one in ten of them by 1 to 3 list radii (out
+                // of the rows around its old place), and some beads by less
+                // than a quarter skin.
+                let mut pos = t.pos.clone();
+                for round in 0..2 {
+                    for k in 0..n / 100 {
+                        let i = (s.uniform() * n as f64) as usize % n;
+                        let p = pos[i];
+                        let edge = 4.0 * rule.cutoff;
+                        if (p - lo).min_element() < edge || (hi - p).min_element() < edge {
+                            continue;
+                        }
+                        let a = s.uniform() * std::f64::consts::TAU;
+                        let r = if k % 10 == 0 {
+                            rule.cutoff * (1.0 + 2.0 * s.uniform())
+                        } else {
+                            skin * (0.3 + 1.7 * s.uniform())
+                        };
+                        pos[i] += DVec2::new(a.cos(), a.sin()) * r;
+                        let j = (s.uniform() * n as f64) as usize % n;
+                        let q = pos[j];
+                        if (q - lo).min_element() > edge && (hi - q).min_element() > edge {
+                            pos[j] += DVec2::splat(0.1 * skin);
+                        }
+                    }
+                    let before = nl.partial_rebuilds;
+                    nl.update(&pos, &t.bead_cell, &t.rings, &domain, rule);
+                    assert_eq!(nl.partial_rebuilds, before + 1, "round {round}: partial");
+                    assert!((0..n).any(|i| nl.reference[i] != t.pos[i]));
+                    let mut full = NeighbourList::new(skin);
+                    full.scalar = scalar;
+                    full.build(&nl.reference, &t.bead_cell, &t.rings, &domain, rule);
+                    // (Compared without printing the arrays.)
+                    let grid = |l: &NeighbourList| {
+                        (
+                            l.grid.start.clone(),
+                            l.grid.beads.clone(),
+                            l.grid.bin_of.clone(),
+                        )
+                    };
+                    assert!(nl.reference == full.reference);
+                    assert!(grid(&nl) == grid(&full), "grids differ, round {round}");
+                    for i in 0..n {
+                        assert_eq!(nl.of(i), full.of(i), "bead {i}, round {round}");
+                    }
+                    assert!(nl.half() == full.half(), "half lists differ, round {round}");
+                    assert_eq!(nl.half().is_some(), !scalar && crate::avx512::available());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn moving_a_bead_keeps_the_grid_a_build_gives() {
+        // Beads moved one by one to random places (any bin, up or down the
+        // storage): after each move the grid equals a fresh build.
+        let domain = Domain {
+            kind: DomainKind::Periodic,
+            size: DVec2::new(3.0, 2.0),
+            wall_stiffness: 0.0,
+            wall_range: 0.0,
+        };
+        let mut s = Stream::new(9, Event::Placement, 0, 0);
+        let mut pos: Vec<DVec2> = (0..500)
+            .map(|_| DVec2::new(s.uniform(), s.uniform()) * domain.size)
+            .collect();
+        let mut grid = CellGrid::default();
+        grid.build(&pos, &domain, 0.19);
+        for _ in 0..300 {
+            let i = (s.uniform() * 500.0) as usize % 500;
+            pos[i] = DVec2::new(s.uniform() * 3.6 - 0.3, s.uniform() * 2.4 - 0.2);
+            grid.move_bead(i, pos[i], &domain);
+            let mut fresh = CellGrid::default();
+            fresh.build(&pos, &domain, 0.19);
+            assert!(grid.same_layout(&pos, &domain, 0.19));
+            let same = (&grid.start, &grid.beads, &grid.bin_of)
+                == (&fresh.start, &fresh.beads, &fresh.bin_of);
+            assert!(same, "the grid after moving bead {i} is not a build's");
         }
     }
 

@@ -209,7 +209,14 @@ impl Simulation {
             return Err(self.blow_up(moved.max_d2.sqrt()));
         }
         if moved.beyond {
-            self.rebuild_list();
+            let t = &self.tissue;
+            self.neighbours.update(
+                &t.pos,
+                &t.bead_cell,
+                &t.rings,
+                &self.model.domain,
+                self.rule,
+            );
         }
         let t = &mut self.tissue;
         t.step += 1;

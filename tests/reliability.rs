@@ -284,7 +284,7 @@ fn sigint_and_sigterm_write_a_checkpoint_and_say_how_to_resume() {
 }
 
 /// Resuming in process from a checkpoint taken after every kind of step (a
-/// division check, a neighbour-list rebuild, an ordinary step) gives the
+/// division check, a full or a partial neighbour-list rebuild, an ordinary step) gives the
 /// bits of the uninterrupted run, in a periodic, an open and a walled
 /// domain; restoring the list from the current positions instead of the
 /// saved ones does not (the control that shows the test can fail).
@@ -301,19 +301,23 @@ fn resume_in_process_is_bit_identical_after_any_step() {
     base.mechanics.noise_temperature = 1e-4;
     base.division.interval = 0.005;
     base.run.duration = 0.05;
-    let (mut controls_differ, mut points) = (0, 0);
+    let (mut controls_differ, mut points, mut partials) = (0, 0, 0);
     for kind in [DomainKind::Periodic, DomainKind::Open, DomainKind::Walls] {
         let mut s = base.clone();
         s.domain.kind = kind;
         let mut whole = Simulation::new(s.clone()).unwrap();
-        let mut rebuild_steps = Vec::new();
+        let (mut rebuild_steps, mut partial_steps) = (Vec::new(), Vec::new());
         while whole.tissue.step < whole.total_steps {
             let before = whole.neighbours.rebuilds;
+            let partial = whole.neighbours.partial_rebuilds;
             whole.step().unwrap();
-            if whole.neighbours.rebuilds != before {
+            if whole.neighbours.partial_rebuilds != partial {
+                partial_steps.push(whole.tissue.step);
+            } else if whole.neighbours.rebuilds != before {
                 rebuild_steps.push(whole.tissue.step);
             }
         }
+        partials += partial_steps.len();
         assert!(
             whole.stats.divisions > 0,
             "{kind:?}: the test needs divisions"
@@ -322,6 +326,10 @@ fn resume_in_process_is_bit_identical_after_any_step() {
         let spo = whole.steps_per_output;
         let mut stops = vec![1, 50, 137, 250, 499, whole.total_steps - 1];
         stops.extend(rebuild_steps.iter().take(3));
+        // After partial rebuilds too: the list is then the full build's on
+        // reference positions that are not all of one step.
+        stops.extend(partial_steps.iter().take(3));
+        stops.extend(partial_steps.last());
         for stop in stops {
             let mut sim = Simulation::new(s.clone()).unwrap();
             while sim.tissue.step < stop {
@@ -372,8 +380,10 @@ fn resume_in_process_is_bit_identical_after_any_step() {
         }
     }
     eprintln!(
-        "resumes in process: {points} bit-identical; {controls_differ} sloppy-list controls differed"
+        "resumes in process: {points} bit-identical; {controls_differ} sloppy-list controls differed; \
+         {partials} partial rebuilds"
     );
+    assert!(partials > 0, "the runs need partial rebuilds");
     assert!(
         controls_differ > 0,
         "restoring the list from the current positions never changed the result: \
