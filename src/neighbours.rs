@@ -518,7 +518,11 @@ impl NeighbourList {
             self.stride = overflow + overflow / 4 + 2;
         }
         let mut half = std::mem::take(&mut self.half);
-        half.build(self, bead_cell, fill.lanes);
+        half.build(self, bead_cell, rings, fill.lanes);
+        debug_assert!(
+            half.built || !fill.lanes || n >= ENTRY_INDEX as usize,
+            "the rows are not symmetric, or the counts of led pairs wrong"
+        );
         self.half = half;
         self.rule = Some(rule);
         self.rebuilds += 1;
@@ -645,7 +649,11 @@ impl NeighbourList {
             return self.build(pos, bead_cell, rings, domain, rule);
         }
         let mut half = std::mem::take(&mut self.half);
-        half.build(self, bead_cell, fill.lanes);
+        half.build(self, bead_cell, rings, fill.lanes);
+        debug_assert!(
+            half.built || !fill.lanes || n >= ENTRY_INDEX as usize,
+            "the rows are not symmetric, or the counts of led pairs wrong"
+        );
         self.half = half;
         self.rebuilds += 1;
         self.partial_rebuilds += 1;
@@ -703,20 +711,11 @@ pub struct HalfList {
     /// The pairs each bead leads, as the row fill counted them (kept
     /// between builds: a partial rebuild refills some rows only).
     led: Vec<u16>,
+
     /// Start of each group's entries (`⌈n/8⌉ + 1` values).
     group_start: Vec<u32>,
     entries: Vec<u32>,
     built: bool,
-}
-
-/// Whether the pair of bead `i` and its partner `j` is in the half list
-/// with `i` first: `j` is of another ring and above `i`. Rings being
-/// contiguous ranges of beads, that is `j` at or past the end of `i`'s
-/// ring, which is how the lanes' fill counts them (`wide::test16`); the
-/// half list's build checks that the two agree, bead by bead.
-#[inline]
-fn leads(i: usize, j: u32, bead_cell: &[u32]) -> bool {
-    j as usize > i && bead_cell[j as usize] != bead_cell[i]
 }
 
 /// [`HalfList`] entry: no entry (past the end of a bead's row).
@@ -795,7 +794,13 @@ impl HalfList {
     /// leads as the row fill counted them into `led` (`counted`:
     /// where the fill ran in lanes, so where the CPU has AVX-512), if every
     /// index fits the entry bits; otherwise marks it unbuilt.
-    fn build(&mut self, nl: &NeighbourList, bead_cell: &[u32], counted: bool) {
+    fn build(
+        &mut self,
+        nl: &NeighbourList,
+        bead_cell: &[u32],
+        rings: &[Range<u32>],
+        counted: bool,
+    ) {
         let n = nl.count.len();
         let groups = n.div_ceil(8);
         let (list, count, stride) = (&nl.list, &nl.count, nl.stride);
@@ -806,17 +811,15 @@ impl HalfList {
         // Each group's rows of eight (its longest row), and all the rows'
         // entries.
         self.group_start.resize(groups + 1, 0);
-        let (mut entries, mut total) = (0usize, 0usize);
+        let mut entries = 0usize;
         for g in 0..groups {
             let rows = &count[8 * g..(8 * g + 8).min(n)];
             entries += 8 * rows.iter().max().map_or(0, |&c| c as usize);
-            total += rows.iter().map(|&c| c as usize).sum::<usize>();
             self.group_start[g + 1] = entries.min(u32::MAX as usize) as u32;
         }
         if entries >= ENTRY_INDEX as usize {
             return;
         }
-        let row = |i: usize| &list[i * stride..i * stride + count[i] as usize];
         // The pairs each bead leads (counted by the row fill), by groups of
         // eight: the first pair of bead `i` is its group's first plus the
         // pairs the beads before it in the group lead (`lead_offset[i]`,
@@ -845,81 +848,153 @@ impl HalfList {
         let pairs = self.group_pairs[groups] as usize;
         self.first.resize(pairs, 0);
         self.second.resize(pairs, 0);
-        // Every entry is written below (the rows' by their beads, the
-        // padding past a row by its bead): no need to clear.
+        // Every entry is written below (each bead writes its own, the
+        // padding past its row included): no need to clear.
         self.entries.resize(entries, NO_ENTRY);
-        let (first, second, out) = (
-            Disjoint(self.first.as_mut_ptr()),
-            Disjoint(self.second.as_mut_ptr()),
-            Disjoint(self.entries.as_mut_ptr()),
-        );
-        let (group_pairs, group_start) = (&self.group_pairs, &self.group_start);
-        let lead_offset = &self.lead_offset;
-        let at = |i: usize| group_start[i / 8] as usize + i % 8;
-        // Each bead writes its own entries but those of the pairs it is
-        // second in, and, for each pair it leads, the partner's entry.
-        // Bead `i`'s pairs: from its first to the next bead's first.
-        let pairs_of = |i: usize| {
-            let (g, from) = (i / 8, group_pairs[i / 8] + lead_offset[i] as u32);
-            let to = if i % 8 == 7 || i + 1 == n {
-                group_pairs[g + 1]
-            } else {
-                group_pairs[g] + lead_offset[i + 1] as u32
-            };
-            from as usize..to as usize
+        let fill = EntryFill {
+            list,
+            count,
+            stride,
+            bead_cell,
+            rings,
+            group_pairs: &self.group_pairs,
+            lead_offset: &self.lead_offset,
+            group_start: &self.group_start,
+            n,
+            first: Disjoint(self.first.as_mut_ptr()),
+            second: Disjoint(self.second.as_mut_ptr()),
+            out: Disjoint(self.entries.as_mut_ptr()),
         };
-        let written = (0..n).into_par_iter().with_min_len(256).map(|i| {
-            let own = pairs_of(i);
-            let mut p = own.start;
-            let mut written = 0usize;
-            let g = i / 8;
-            let steps = (group_start[g + 1] - group_start[g]) as usize / 8;
-            for t in row(i).len()..steps {
-                // SAFETY: entry `t` of bead `i` is past its row, within its
-                // group's, and written by `i` alone.
-                unsafe { out.write(at(i) + 8 * t, NO_ENTRY) };
-            }
-            for (t, &j) in row(i).iter().enumerate() {
-                let ju = j as usize;
-                if bead_cell[ju] == bead_cell[i] {
-                    // SAFETY: entry `t` of bead `i` is written by `i` alone;
-                    // every index is within the buffers.
-                    unsafe { out.write(at(i) + 8 * t, j | SAME_RING) };
-                    written += 1;
-                } else if leads(i, j, bead_cell) {
+        // Every bead writes its entries and the pairs it leads, checks the
+        // rows where it reads them, and counts its entries for pairs it is
+        // second in: each pair is named by its second bead once (the pair
+        // found from the first bead's row, so two entries name two pairs),
+        // and then by both beads, where the counts of entries add up to the
+        // pairs.
+        let seconds = (0..n).into_par_iter().with_min_len(256).map(|i| {
+            // SAFETY: the buffers are sized above, and bead `i` writes only
+            // its own entries and pairs.
+            unsafe { fill.write_entries(i) }
+        });
+        self.built = seconds.sum::<Option<usize>>() == Some(pairs);
+    }
+}
+
+/// What [`HalfList::build`] writes each bead's entries from: the rows, the
+/// topology, where each group's and bead's pairs and entries start, and the
+/// buffers, which every bead writes at its own places.
+struct EntryFill<'a> {
+    list: &'a [u32],
+    count: &'a [u32],
+    stride: usize,
+    bead_cell: &'a [u32],
+    rings: &'a [Range<u32>],
+    group_pairs: &'a [u32],
+    lead_offset: &'a [u16],
+    group_start: &'a [u32],
+    n: usize,
+    first: Disjoint<u32>,
+    second: Disjoint<u32>,
+    out: Disjoint<u32>,
+}
+
+impl EntryFill<'_> {
+    /// Bead `i`'s row.
+    #[inline]
+    fn row(&self, i: usize) -> &[u32] {
+        &self.list[i * self.stride..i * self.stride + self.count[i] as usize]
+    }
+
+    /// Bead `i`'s ring.
+    #[inline]
+    fn ring(&self, i: usize) -> &Range<u32> {
+        &self.rings[self.bead_cell[i] as usize]
+    }
+
+    /// The pairs bead `i` leads: from its first to the next bead's first.
+    #[inline]
+    fn pairs_of(&self, i: usize) -> Range<usize> {
+        let g = i / 8;
+        let from = self.group_pairs[g] + self.lead_offset[i] as u32;
+        let to = if i % 8 == 7 || i + 1 == self.n {
+            self.group_pairs[g + 1]
+        } else {
+            self.group_pairs[g] + self.lead_offset[i + 1] as u32
+        };
+        from as usize..to as usize
+    }
+
+    /// Where bead `i`'s first entry is (its `t`-th is `8t` further on),
+    /// and how many rows of eight its group has.
+    #[inline]
+    fn place(&self, i: usize) -> (usize, usize) {
+        let g = i / 8;
+        let steps = (self.group_start[g + 1] - self.group_start[g]) as usize / 8;
+        (self.group_start[g] as usize + i % 8, steps)
+    }
+
+    /// The entry of bead `i` for its partner `j` of an earlier ring: the
+    /// pair `(j, i)`, which is `j`'s pair for the `k`-th of the beads it
+    /// leads in its row, `k` counted up to `i`; `None` if `i` is not in
+    /// `j`'s row or the pair is not among `j`'s.
+    #[inline]
+    fn partner_entry(&self, i: usize, j: usize) -> Option<u32> {
+        let (row, end) = (self.row(j), self.ring(j).end);
+        let at = row.iter().position(|&k| k as usize == i)?;
+        let k = row[..at].iter().filter(|&&k| k >= end).count();
+        self.partner_pair(j, k)
+    }
+
+    /// `j`'s `k`-th pair as its partner's entry, if `j` leads that many.
+    #[inline]
+    fn partner_pair(&self, j: usize, k: usize) -> Option<u32> {
+        let own = self.pairs_of(j);
+        (own.start + k < own.end).then_some((own.start + k) as u32 | PARTNER)
+    }
+
+    /// Writes bead `i`'s entries, in row order, and the pairs it leads
+    /// (bead `i` leads the pair with a partner `j` of another ring above
+    /// it: rings being contiguous ranges of beads, `j` at or past the end
+    /// of `i`'s ring, which is how the lanes' fill counts them,
+    /// `wide::test16`); returns how many of its entries are for pairs it
+    /// is second in, or `None` where the rows disagree with the counts (a
+    /// partner of an earlier ring without `i` in its row, or not the pairs
+    /// `i` was counted to lead).
+    ///
+    /// # Safety
+    /// Bead `i`'s entries and pairs are within the buffers, and no other
+    /// worker writes them.
+    unsafe fn write_entries(&self, i: usize) -> Option<usize> {
+        let ring = self.ring(i).clone();
+        let own = self.pairs_of(i);
+        let (at, steps) = self.place(i);
+        let (mut p, mut seconds) = (own.start, 0);
+        let row = self.row(i);
+        for t in 0..steps {
+            let e = match row.get(t) {
+                None => NO_ENTRY,
+                Some(&j) if ring.contains(&j) => j | SAME_RING,
+                Some(&j) if j >= ring.end => {
                     if p == own.end {
-                        // More pairs than the fill counted: the counts are
-                        // wrong, and so would the list be. Leave it unbuilt.
                         return None;
                     }
-                    // Bead `i` in `j`'s row (the rows are symmetric).
-                    let back = row(ju).iter().position(|&k| k as usize == i);
-                    written += 1 + back.is_some() as usize;
-                    // SAFETY: pair `p` is bead `i`'s own (in `own`, checked
-                    // above); entry `t` of bead `i` and entry
-                    // `back` of bead `j` (where `i` is `j`'s partner) are
-                    // written by `i` alone.
+                    // SAFETY: pair `p` is bead `i`'s own (checked above).
                     unsafe {
-                        first.write(p, i as u32);
-                        second.write(p, j);
-                        out.write(at(i) + 8 * t, p as u32);
-                        if let Some(back) = back {
-                            out.write(at(ju) + 8 * back, p as u32 | PARTNER);
-                        }
+                        self.first.write(p, i as u32);
+                        self.second.write(p, j);
                     }
                     p += 1;
+                    (p - 1) as u32
                 }
-            }
-            (p == own.end).then_some(written)
-        });
-        // Every entry is written once, at most: all of them where the rows
-        // are symmetric and each bead led the pairs the fill counted.
-        let complete = written.sum::<Option<usize>>() == Some(total);
-        debug_assert!(
-            complete,
-            "the rows are not symmetric, or the counts of led pairs wrong"
-        );
-        self.built = complete;
+                Some(&j) => {
+                    seconds += 1;
+                    self.partner_entry(i, j as usize)?
+                }
+            };
+            // SAFETY: entry `t` of bead `i` is within its group's.
+            unsafe { self.out.write(at + 8 * t, e) };
+        }
+        (p == own.end).then_some(seconds)
     }
 }
 
@@ -1050,7 +1125,7 @@ mod wide {
     /// against bead `b`, their positions given by `xy(half, lanes, j_half)`
     /// eight lanes at a time; appends the kept ones to `row` from `k` (as
     /// many as fit) and returns how many were kept and how many of those
-    /// bead `b` leads (of a ring after its own: [`super::leads`], rings
+    /// bead `b` leads (of a ring after its own: `EntryFill::write_entries`, rings
     /// being contiguous ranges of beads).
     #[target_feature(enable = "avx512f,avx512vl")]
     #[inline]
@@ -1457,6 +1532,52 @@ mod tests {
                     assert_eq!(nl.half().is_some(), !scalar && crate::avx512::available());
                 }
             }
+        }
+    }
+
+    #[test]
+    fn an_asymmetric_list_leaves_the_half_list_unbuilt() {
+        // Each bead writes its own entries, finding the pairs it is second
+        // in from its partners' rows: a row that lost a partner of an
+        // earlier ring (whose row still names the bead), or that names a
+        // partner whose row does not name it, must leave the half list
+        // unbuilt (the force loop then takes the rows), and the intact list
+        // builds it.
+        use crate::config::Scenario;
+        if !crate::avx512::available() {
+            return;
+        }
+        let sim = crate::bench::confluent_tissue(&Scenario::default(), 3000, 2);
+        let t = &sim.tissue;
+        let nl = sim.neighbours.clone();
+        assert!(nl.half().is_some());
+        let earlier = |i: usize| {
+            let ring = &t.rings[t.bead_cell[i] as usize];
+            nl.of(i).iter().position(|&j| j < ring.start)
+        };
+        let i = (0..t.n_beads())
+            .find(|&i| earlier(i).is_some())
+            .expect("a bead with a partner of an earlier ring");
+        let ring = t.rings[t.bead_cell[i] as usize].clone();
+        let k = i * nl.stride + earlier(i).unwrap();
+        let partner = nl.list[k] as usize;
+        // The partner replaced by a bead of its own ring; then the partner's
+        // row, which names `i`, replaced by the row without it.
+        let own = ring.end - 1 - (ring.end - 1 == i as u32) as u32;
+        let mut lost = nl.clone();
+        lost.list[k] = own;
+        let mut unnamed = nl.clone();
+        let pk = partner * nl.stride;
+        let at = nl
+            .of(partner)
+            .iter()
+            .position(|&j| j as usize == i)
+            .unwrap();
+        unnamed.list[pk + at] = t.rings[t.bead_cell[partner] as usize].start;
+        for (what, mut broken) in [("lost", lost), ("unnamed", unnamed), ("intact", nl.clone())] {
+            let mut h = std::mem::take(&mut broken.half);
+            h.build(&broken, &t.bead_cell, &t.rings, true);
+            assert_eq!(h.built, what == "intact", "{what}");
         }
     }
 
