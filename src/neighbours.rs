@@ -1081,7 +1081,7 @@ impl RowFill<'_> {
 #[cfg(target_arch = "x86_64")]
 mod wide {
     use super::{Disjoint, RowFill};
-    use crate::avx512::{gather_xy, min_image};
+    use crate::avx512::{fetch_xy, gather_xy, min_image};
     use std::arch::x86_64::*;
     use std::mem::MaybeUninit;
 
@@ -1192,6 +1192,47 @@ mod wide {
         (found, led)
     }
 
+    /// Bead indices packed sixteen to a register, in order: each slice's
+    /// beads expanded into the lanes after those already there (a bead has
+    /// ~1–3 candidates per bin, so a register per bin would leave most
+    /// lanes idle).
+    struct Packer {
+        /// The register being filled, and how many of its lanes are.
+        j: __m512i,
+        filled: usize,
+    }
+
+    impl Packer {
+        #[target_feature(enable = "avx512f")]
+        fn new() -> Packer {
+            Packer {
+                j: _mm512_setzero_si512(),
+                filled: 0,
+            }
+        }
+
+        /// Adds the beads of `beads`, calling `full(register)` for each
+        /// register filled.
+        #[inline]
+        #[target_feature(enable = "avx512f")]
+        fn push(&mut self, beads: &[u32], mut full: impl FnMut(__m512i)) {
+            let mut rest = beads;
+            while !rest.is_empty() {
+                let take = rest.len().min(16 - self.filled);
+                let lanes = (((1u32 << take) - 1) << self.filled) as __mmask16;
+                // SAFETY: the expand reads `take` contiguous values of `rest`.
+                self.j = unsafe {
+                    _mm512_mask_expandloadu_epi32(self.j, lanes, rest.as_ptr() as *const i32)
+                };
+                (self.filled, rest) = (self.filled + take, &rest[take..]);
+                if self.filled == 16 {
+                    full(self.j);
+                    self.filled = 0;
+                }
+            }
+        }
+    }
+
     /// [`RowFill::scalar_row`], sixteen candidates at a time, gathering the
     /// candidates' positions; also returns how many pairs bead `i` leads.
     ///
@@ -1207,25 +1248,15 @@ mod wide {
         let xy = |_, lanes, jh| unsafe { gather_xy(flat, lanes, jh) };
         let (mut k, mut led) = (0usize, 0usize);
         // The candidates of all the bins, in their order, sixteen to a
-        // register (a bin's beads are expanded into the lanes after those
-        // already there): a bead has ~1–3 candidates per bin, so a register
-        // per bin would leave most lanes idle.
-        let mut j = _mm512_setzero_si512();
-        let mut filled = 0usize;
+        // register.
+        let mut pack = Packer::new();
         f.grid.for_each_bin(i, |bin| {
-            let mut rest = bin;
-            while !rest.is_empty() {
-                let take = rest.len().min(16 - filled);
-                let lanes = (((1u32 << take) - 1) << filled) as __mmask16;
-                // SAFETY: the expand reads `take` contiguous values of `rest`.
-                j = unsafe { _mm512_mask_expandloadu_epi32(j, lanes, rest.as_ptr() as *const i32) };
-                (filled, rest) = (filled + take, &rest[take..]);
-                if filled == 16 {
-                    let (found, l) = test16(f, &b, j, 0xffff, row, k, xy);
-                    (k, led, filled) = (k + found, led + l, 0);
-                }
-            }
+            pack.push(bin, |j| {
+                let (found, l) = test16(f, &b, j, 0xffff, row, k, xy);
+                (k, led) = (k + found, led + l);
+            });
         });
+        let (j, filled) = (pack.j, pack.filled);
         if filled > 0 {
             let (found, l) = test16(f, &b, j, ((1u32 << filled) - 1) as __mmask16, row, k, xy);
             (k, led) = (k + found, led + l);
@@ -1256,25 +1287,57 @@ mod wide {
             return 0;
         }
         // The candidates of the bins around, in their order: indices and
-        // positions, contiguous.
+        // positions, contiguous. They are put together sixteen to a
+        // register (expanded from the bins' slices) and stored a register
+        // at a time, as the beads' tests below load them: a register loaded
+        // from values just stored one by one waits for those stores to
+        // leave the core, where one stored whole is forwarded to it.
         let mut cj = [MaybeUninit::<u32>::uninit(); CANDIDATES];
         let mut cx = [MaybeUninit::<f64>::uninit(); CANDIDATES];
         let mut cy = [MaybeUninit::<f64>::uninit(); CANDIDATES];
         let mut m = 0usize;
+        let mut pack = Packer::new();
         let mut fits = true;
+        let fetch = crate::forces::Fetch::fastest();
+        let flat = f.pos.as_ptr() as *const f64;
+        // Stores the register's `filled` candidates (and their positions)
+        // at `m`.
+        let mut store = |j: __m512i, filled: usize, m: usize| {
+            let lanes = ((1u32 << filled) - 1) as __mmask16;
+            // SAFETY: `m + 16 <= CANDIDATES` (checked by the callers); the
+            // lanes' indices are bead indices of `pos`.
+            unsafe {
+                _mm512_storeu_si512(cj.as_mut_ptr().add(m) as *mut __m512i, j);
+                for half in 0..2 {
+                    let (xj, yj) = fetch_xy(
+                        fetch,
+                        flat,
+                        (lanes >> (8 * half)) as __mmask8,
+                        if half == 0 {
+                            _mm512_castsi512_si256(j)
+                        } else {
+                            _mm512_extracti64x4_epi64::<1>(j)
+                        },
+                    );
+                    _mm512_storeu_pd(cx.as_mut_ptr().add(m + 8 * half) as *mut f64, xj);
+                    _mm512_storeu_pd(cy.as_mut_ptr().add(m + 8 * half) as *mut f64, yj);
+                }
+            }
+        };
         f.grid.for_each_bin_around(bin, |beads| {
-            if !fits || m + beads.len() > CANDIDATES {
+            if !fits || m + pack.filled + beads.len() + 16 > CANDIDATES {
                 fits = false;
                 return;
             }
-            for &j in beads {
-                let p = f.pos[j as usize];
-                cj[m].write(j);
-                cx[m].write(p.x);
-                cy[m].write(p.y);
-                m += 1;
-            }
+            pack.push(beads, |j| {
+                store(j, 16, m);
+                m += 16;
+            });
         });
+        if fits && pack.filled > 0 {
+            store(pack.j, pack.filled, m);
+            m += pack.filled;
+        }
         let mut longest = 0usize;
         for &i in members {
             let i = i as usize;
