@@ -549,8 +549,9 @@ impl NeighbourList {
     /// apart than the contact range. Where the movers are more than
     /// [`PARTIAL_REBUILD_LIMIT`] of the beads, the bead count or the rule
     /// changed, the open domain's bins would be laid out differently, or a
-    /// refilled row outgrows the stride, the whole list is rebuilt on the
-    /// current positions instead.
+    /// refilled row outgrows the stride, or the rows to refill (counted
+    /// with repeats) pass a quarter of the beads, the whole list is rebuilt
+    /// on the current positions instead.
     pub fn update(
         &mut self,
         pos: &[DVec2],
@@ -591,12 +592,18 @@ impl NeighbourList {
         }
         // Rows a mover can be in, before or after: the beads of the bins
         // around its old bin and around its new one.
+        // Past a quarter of the beads (counted with repeats), refilling
+        // rows one by one saves little over the fill by bins: a full build,
+        // which also keeps this buffer small.
         self.affected.clear();
         for (&m, &old) in self.movers.iter().zip(&self.old_bins) {
             for b in [old as usize, self.grid.bin_of(m as usize)] {
                 let affected = &mut self.affected;
                 self.grid
                     .for_each_bin_around(b, |beads| affected.extend_from_slice(beads));
+            }
+            if self.affected.len() > n / 4 {
+                return self.build(pos, bead_cell, rings, domain, rule);
             }
         }
         self.affected.sort_unstable();
