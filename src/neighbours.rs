@@ -592,9 +592,11 @@ impl NeighbourList {
         }
         // Rows a mover can be in, before or after: the beads of the bins
         // around its old bin and around its new one.
-        // Past a quarter of the beads (counted with repeats), refilling
-        // rows one by one saves little over the fill by bins: a full build,
-        // which also keeps this buffer small.
+        // Past a quarter of the beads (counted with repeats; a small
+        // tissue's full build costs little either way, so a few thousand
+        // are always allowed), refilling rows one by one saves little over
+        // the fill by bins: a full build, which also keeps this buffer
+        // small.
         self.affected.clear();
         for (&m, &old) in self.movers.iter().zip(&self.old_bins) {
             for b in [old as usize, self.grid.bin_of(m as usize)] {
@@ -602,7 +604,7 @@ impl NeighbourList {
                 self.grid
                     .for_each_bin_around(b, |beads| affected.extend_from_slice(beads));
             }
-            if self.affected.len() > n / 4 {
+            if self.affected.len() > n / 4 + 4096 {
                 return self.build(pos, bead_cell, rings, domain, rule);
             }
         }
