@@ -7,8 +7,8 @@
 //! generator state. What the next steps depend on is: the bead arrays
 //! (`pos`, `vel`, `force` of the last evaluation, which the next half kick
 //! uses, `contact`), the rings and cell records, `next_id`, `time`, `step`,
-//! the [`Stats`], the neighbour list's build state (the positions at its
-//! last build, from which its rows are rebuilt in the same order, its stride
+//! the [`Stats`], the neighbour list's build state (each bead's reference
+//! position, from which its rows are rebuilt in the same order, its stride
 //! and rebuild count) and the output schedule ([`Schedule`]: frames written,
 //! the time of confluence, the `timeseries.csv` rows). The resolved scenario
 //! travels with them as TOML, so a checkpoint is self-contained.

@@ -304,7 +304,8 @@ pub struct PairRule {
 /// What a checkpoint saves of a [`NeighbourList`] to rebuild it exactly.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct BuildState {
-    /// Bead positions at the last build.
+    /// Each bead's reference position (where it was at the last rebuild
+    /// that moved it: every full one, a partial one for its movers).
     pub reference: Vec<DVec2>,
     /// Row stride reached.
     pub stride: usize,
@@ -395,8 +396,10 @@ impl NeighbourList {
         &self.grid
     }
 
-    /// The bead positions at the last build: together with the topology and
-    /// the domain they determine every row and its order exactly.
+    /// Each bead's reference position, where it was at the last rebuild
+    /// that moved it (a full rebuild moves every bead, a partial one its
+    /// movers: [`NeighbourList::update`]): together with the topology, the
+    /// domain and the rule they determine every row and its order exactly.
     pub fn reference(&self) -> &[DVec2] {
         &self.reference
     }
@@ -421,7 +424,7 @@ impl NeighbourList {
     }
 
     /// Restores the list of a checkpoint: rebuilds it from the saved
-    /// reference positions (the positions at the saved list's last build),
+    /// reference positions (each bead's as the saved list had it),
     /// so every row holds the same beads in the same order as the saved list,
     /// then sets the stride and the rebuild count back to the saved values.
     /// The stride only sets the capacity (the rows do not depend on it) and
