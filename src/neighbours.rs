@@ -1657,6 +1657,39 @@ mod tests {
     }
 
     #[test]
+    fn the_grid_sorts_by_bin_then_index_at_any_thread_count() {
+        // The bins computed in parallel, the beads counted into them: at 1
+        // to 5 threads, the beads must come by bin and, within a bin, by
+        // index, with each bin's start where its beads do.
+        let domain = Domain {
+            kind: DomainKind::Periodic,
+            size: DVec2::new(40.0, 30.0),
+            wall_stiffness: 0.0,
+            wall_range: 0.0,
+        };
+        let mut s = Stream::new(13, Event::Placement, 0, 0);
+        let pos: Vec<DVec2> = (0..30_000)
+            .map(|_| DVec2::new(s.uniform() * 44.0 - 2.0, s.uniform() * 33.0 - 1.5))
+            .collect();
+        for threads in 1..=5 {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut grid = CellGrid::default();
+            pool.install(|| grid.build(&pos, &domain, 0.19));
+            let mut want: Vec<u32> = (0..pos.len() as u32).collect();
+            want.sort_by_key(|&i| (grid.bin_of[i as usize], i));
+            assert!(grid.beads == want, "{threads} threads: beads out of order");
+            for b in 0..grid.bins() {
+                let here = grid.beads_of(b);
+                assert!(here.iter().all(|&i| grid.bin_of[i as usize] as usize == b));
+            }
+            assert_eq!(grid.start[grid.bins()] as usize, pos.len());
+        }
+    }
+
+    #[test]
     fn moving_a_bead_keeps_the_grid_a_build_gives() {
         // Beads moved one by one to random places (any bin, up or down the
         // storage): after each move the grid equals a fresh build.
