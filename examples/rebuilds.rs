@@ -2,7 +2,7 @@
 //! Seventh session).
 //!
 //! ```text
-//! cargo run --release --example rebuilds -- cost [BEADS] [GROW_STEPS]
+//! cargo run --release --example rebuilds -- cost [BEADS] [GROW_STEPS] [--stride S] [--resort]
 //! cargo run --release --example rebuilds -- triggers [BEADS] [STEPS]
 //! ```
 //!
@@ -11,6 +11,9 @@
 //! many steps, and times (medians of 15) a full rebuild, a partial rebuild without movers
 //! (the movers' scan and the half list), and the cell grid alone, per bead; then prints
 //! the row stride, the rows' lengths, and the candidates the grid gives per bead.
+//! `--stride S` starts the list at row stride S (it still grows where a row needs
+//! more); `--resort` re-sorts the cells along the Z-order curve first, as the
+//! simulation does as the tissue grows.
 //! `RAYON_NUM_THREADS` sets the threads.
 //!
 //! `triggers` steps the growing benchmark tissue of BEADS beads (default 100 000) for
@@ -24,9 +27,11 @@ use cedem::config::Scenario;
 use cedem::simulation::Simulation;
 use std::time::Instant;
 
+/// The `k`-th argument as a number, `default` where it is missing or a flag.
 fn arg(k: usize, default: u64) -> u64 {
     std::env::args()
         .nth(k)
+        .filter(|s| !s.starts_with("--"))
         .map_or(default, |s| s.parse().expect("a whole number"))
 }
 
@@ -43,7 +48,7 @@ fn median(reps: usize, mut f: impl FnMut()) -> f64 {
     t[reps / 2]
 }
 
-fn cost(beads: usize, grow: u64) {
+fn cost(beads: usize, grow: u64, stride: Option<usize>, resort: bool) {
     let mut sim: Simulation = if grow > 0 {
         growing_tissue(&Scenario::default(), beads, 1).expect("the benchmark tissue")
     } else {
@@ -52,10 +57,19 @@ fn cost(beads: usize, grow: u64) {
     for _ in 0..grow.max(20) {
         sim.step().expect("stable");
     }
+    if resort {
+        let order = sim.tissue.spatial_order(1.0);
+        sim.tissue.reorder_cells(&order);
+    }
     let (t, rule, domain) = (&sim.tissue, sim.pair_rule(), &sim.model.domain);
     let n = t.n_beads();
     let per_bead = |s: f64| s * 1e9 / n as f64;
     let mut nl = sim.neighbours.clone();
+    if let Some(stride) = stride {
+        let mut state = nl.build_state();
+        (state.stride, state.reference) = (stride, t.pos.clone());
+        nl.restore(&state, &t.bead_cell, &t.rings, domain, rule);
+    }
     let full = median(15, || {
         nl.build(&t.pos, &t.bead_cell, &t.rings, domain, rule)
     });
@@ -122,7 +136,15 @@ fn triggers(beads: usize, steps: u64) {
 
 fn main() {
     match std::env::args().nth(1).as_deref() {
-        Some("cost") => cost(arg(2, 260_000) as usize, arg(3, 0)),
+        Some("cost") => {
+            let args: Vec<String> = std::env::args().collect();
+            let stride = args
+                .iter()
+                .position(|a| a == "--stride")
+                .map(|k| args[k + 1].parse().expect("a stride"));
+            let resort = args.iter().any(|a| a == "--resort");
+            cost(arg(2, 260_000) as usize, arg(3, 0), stride, resort)
+        }
         Some("triggers") => triggers(arg(2, 100_000) as usize, arg(3, 2000)),
         _ => eprintln!(
             "usage: rebuilds cost [BEADS] [GROW_STEPS] | rebuilds triggers [BEADS] [STEPS]"

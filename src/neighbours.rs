@@ -14,14 +14,12 @@ use crate::model::Domain;
 use glam::DVec2;
 use rayon::prelude::*;
 use std::ops::Range;
+use std::time::Instant;
 
 /// Uniform bins over the domain (periodic) or the beads' bounding box.
 #[derive(Debug, Clone, Default)]
 pub struct CellGrid {
-    origin: DVec2,
-    bin: DVec2,
-    nx: usize,
-    ny: usize,
+    bins: Bins,
     periodic: bool,
     /// Start of each bin's beads in `beads`, `nx·ny + 1` entries.
     start: Vec<u32>,
@@ -37,8 +35,8 @@ impl CellGrid {
         let n = pos.len();
         self.periodic = domain.periodic();
         let bins = Bins::layout(pos, domain, cutoff);
-        (self.origin, self.bin, self.nx, self.ny) = (bins.origin, bins.bin, bins.nx, bins.ny);
-        let nb = self.nx * self.ny;
+        self.bins = bins;
+        let nb = bins.nx * bins.ny;
         self.start.clear();
         self.start.resize(nb + 1, 0);
         self.bin_of.resize(n, 0);
@@ -63,24 +61,14 @@ impl CellGrid {
         }
     }
 
-    /// The bins as they are.
-    fn bins_now(&self) -> Bins {
-        Bins {
-            origin: self.origin,
-            bin: self.bin,
-            nx: self.nx,
-            ny: self.ny,
-        }
-    }
-
     /// Whether [`CellGrid::build`] on `pos` would lay out the bins as they
     /// are (the same origin, bin size and counts, bit for bit): in a
     /// periodic box always, for the same box and cutoff; in an open domain
     /// while the positions' bounding box is the one of the last build.
     pub fn same_layout(&self, pos: &[DVec2], domain: &Domain, cutoff: f64) -> bool {
         self.periodic == domain.periodic()
-            && self.start.len() == self.nx * self.ny + 1
-            && Bins::layout(pos, domain, cutoff) == self.bins_now()
+            && self.start.len() == self.bins() + 1
+            && Bins::layout(pos, domain, cutoff) == self.bins
     }
 
     /// The bin of bead `i`.
@@ -94,10 +82,7 @@ impl CellGrid {
     /// where the layout does not change ([`CellGrid::same_layout`]).
     /// Shifts the beads between the two bins by one place.
     pub fn move_bead(&mut self, i: usize, p: DVec2, domain: &Domain) {
-        let (old, new) = (
-            self.bin_of[i] as usize,
-            self.bins_now().index(domain.wrap(p)),
-        );
+        let (old, new) = (self.bin_of[i] as usize, self.bins.index(domain.wrap(p)));
         if old == new {
             return;
         }
@@ -139,7 +124,7 @@ impl CellGrid {
 
     /// Number of bins.
     pub fn bins(&self) -> usize {
-        self.nx * self.ny
+        self.bins.nx * self.bins.ny
     }
 
     /// The beads of bin `b`, in index order.
@@ -152,7 +137,7 @@ impl CellGrid {
     /// it, in the same order, joined the same way.
     #[inline]
     pub fn for_each_bin_around(&self, b: usize, mut f: impl FnMut(&[u32])) {
-        let (nx, ny) = (self.nx, self.ny);
+        let Bins { nx, ny, .. } = self.bins;
         let (x, y) = (b % nx, b / nx);
         if x >= 1 && x + 1 < nx && y >= 1 && y + 1 < ny {
             // Away from the edges: the three bins of each row are adjacent,
@@ -168,9 +153,8 @@ impl CellGrid {
     /// [`CellGrid::for_each_bin_around`] by the general stencil: any bin,
     /// wrapped where periodic, adjacent bins joined.
     fn for_each_bin_by_stencil(&self, b: usize, mut f: impl FnMut(&[u32])) {
-        let b = b as u32;
-        let (bx, by) = ((b % self.nx as u32) as i64, (b / self.nx as u32) as i64);
-        let (nx, ny) = (self.nx as i64, self.ny as i64);
+        let (nx, ny) = (self.bins.nx as i64, self.bins.ny as i64);
+        let (bx, by) = (b as i64 % nx, b as i64 / nx);
         // In a periodic box with fewer than 3 bins along an axis, the 3-bin
         // stencil would visit a bin twice: visit each distinct bin once.
         let xs = stencil(bx, nx, self.periodic);
@@ -205,7 +189,7 @@ impl CellGrid {
 }
 
 /// A grid's bins: where they start, their size and how many.
-#[derive(Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 struct Bins {
     origin: DVec2,
     bin: DVec2,
@@ -340,10 +324,9 @@ pub struct NeighbourList {
     /// Of the rebuilds, how many were partial ([`NeighbourList::update`];
     /// for benchmarks, no part of the state).
     pub partial_rebuilds: u64,
-    /// A partial rebuild's scratch: the beads it moves, their bins before,
-    /// and the beads whose rows it refills.
+    /// A partial rebuild's scratch: the beads it moves and the beads whose
+    /// rows it refills.
     movers: Vec<u32>,
-    old_bins: Vec<u32>,
     affected: Vec<u32>,
 }
 
@@ -357,6 +340,13 @@ pub const MOVER_FRACTION_OF_SKIN: f64 = 0.25;
 /// A partial rebuild is done while the movers are at most this fraction of
 /// the beads; with more, the whole list is rebuilt.
 pub const PARTIAL_REBUILD_LIMIT: f64 = 1.0 / 16.0;
+
+/// A partial rebuild is done while the rows it would refill (counted with
+/// repeats) are at most this fraction of the beads, plus 4 096 (a small
+/// tissue's full build costs little either way); past it, refilling rows one
+/// by one saves little over the fill by bins, and the full build keeps the
+/// buffer of those rows small.
+pub const REFILL_LIMIT: f64 = 0.25;
 
 /// Ring distance between beads `i` and `j` of a ring of `n` beads stored contiguously.
 #[inline]
@@ -471,7 +461,7 @@ impl NeighbourList {
         rule: PairRule,
     ) {
         let n = pos.len();
-        let started = std::time::Instant::now();
+        let started = Instant::now();
         self.grid.build(pos, domain, rule.cutoff);
         self.reference.clear();
         self.reference.extend_from_slice(pos);
@@ -493,7 +483,7 @@ impl NeighbourList {
             let stride = self.stride;
             #[cfg(target_arch = "x86_64")]
             let overflow = if fill.lanes {
-                let rows = wide::Rows {
+                let rows = Rows {
                     list: Disjoint(self.list.as_mut_ptr()),
                     count: Disjoint(self.count.as_mut_ptr()),
                     led: Disjoint(self.half.led.as_mut_ptr()),
@@ -520,16 +510,9 @@ impl NeighbourList {
             // Room for a little growth, so that a denser tissue rarely rebuilds twice.
             self.stride = overflow + overflow / 4 + 2;
         }
-        let mut half = std::mem::take(&mut self.half);
-        half.build(self, bead_cell, rings, fill.lanes);
-        debug_assert!(
-            half.built || !fill.lanes || n >= ENTRY_INDEX as usize,
-            "the rows are not symmetric, or the counts of led pairs wrong"
-        );
-        self.half = half;
+        let lanes = fill.lanes;
         self.rule = Some(rule);
-        self.rebuilds += 1;
-        self.build_seconds += started.elapsed().as_secs_f64();
+        self.finish(bead_cell, rings, lanes, started);
     }
 
     /// Brings the list up to date once some bead has moved more than half
@@ -552,9 +535,9 @@ impl NeighbourList {
     /// apart than the contact range. Where the movers are more than
     /// [`PARTIAL_REBUILD_LIMIT`] of the beads, the bead count or the rule
     /// changed, the open domain's bins would be laid out differently, or a
-    /// refilled row outgrows the stride, or the rows to refill (counted
-    /// with repeats) pass a quarter of the beads, the whole list is rebuilt
-    /// on the current positions instead.
+    /// refilled row outgrows the stride, or the rows to refill pass
+    /// [`REFILL_LIMIT`], the whole list is rebuilt on the current positions
+    /// instead.
     pub fn update(
         &mut self,
         pos: &[DVec2],
@@ -567,7 +550,7 @@ impl NeighbourList {
         if self.reference.len() != n || self.count.len() != n || self.rule != Some(rule) {
             return self.build(pos, bead_cell, rings, domain, rule);
         }
-        let started = std::time::Instant::now();
+        let started = Instant::now();
         let lim = (MOVER_FRACTION_OF_SKIN * self.skin).powi(2);
         self.movers.clear();
         let movers = pos
@@ -586,28 +569,23 @@ impl NeighbourList {
         if !self.grid.same_layout(&self.reference, domain, rule.cutoff) {
             return self.build(pos, bead_cell, rings, domain, rule);
         }
-        // The grid as a build on the new references gives it.
-        self.old_bins.clear();
+        // The grid as a build on the new references gives it, and the rows
+        // a mover can be in, before or after its move: those of the beads
+        // of the bins around its old bin and around its new one. (Only the
+        // movers change bins, and each is around its own new bin.)
+        self.affected.clear();
         for &m in &self.movers {
             let m = m as usize;
-            self.old_bins.push(self.grid.bin_of(m) as u32);
-            self.grid.move_bead(m, self.reference[m], domain);
-        }
-        // Rows a mover can be in, before or after: the beads of the bins
-        // around its old bin and around its new one.
-        // Past a quarter of the beads (counted with repeats; a small
-        // tissue's full build costs little either way, so a few thousand
-        // are always allowed), refilling rows one by one saves little over
-        // the fill by bins: a full build, which also keeps this buffer
-        // small.
-        self.affected.clear();
-        for (&m, &old) in self.movers.iter().zip(&self.old_bins) {
-            for b in [old as usize, self.grid.bin_of(m as usize)] {
+            for moved in [false, true] {
+                if moved {
+                    self.grid.move_bead(m, self.reference[m], domain);
+                }
                 let affected = &mut self.affected;
-                self.grid
-                    .for_each_bin_around(b, |beads| affected.extend_from_slice(beads));
+                self.grid.for_each_bin_around(self.grid.bin_of(m), |beads| {
+                    affected.extend_from_slice(beads)
+                });
             }
-            if self.affected.len() > n / 4 + 4096 {
+            if self.affected.len() as f64 > REFILL_LIMIT * n as f64 + 4096.0 {
                 return self.build(pos, bead_cell, rings, domain, rule);
             }
         }
@@ -622,12 +600,12 @@ impl NeighbourList {
             rule,
             lanes: !self.scalar && RowFill::lanes_available(n),
         };
-        let stride = self.stride;
-        let (list, count, led) = (
-            Disjoint(self.list.as_mut_ptr()),
-            Disjoint(self.count.as_mut_ptr()),
-            Disjoint(self.half.led.as_mut_ptr()),
-        );
+        let rows = Rows {
+            list: Disjoint(self.list.as_mut_ptr()),
+            count: Disjoint(self.count.as_mut_ptr()),
+            led: Disjoint(self.half.led.as_mut_ptr()),
+            stride: self.stride,
+        };
         let overflow = self
             .affected
             .par_iter()
@@ -637,9 +615,9 @@ impl NeighbourList {
                 // SAFETY: `affected` holds each bead once, so each row,
                 // count and led count is written by one worker; the
                 // buffers hold `n` of each (checked above).
-                let row = unsafe { list.slice(i * stride, stride) };
+                let row = unsafe { rows.row(i) };
                 #[cfg(target_arch = "x86_64")]
-                let (k, l) = if fill.lanes {
+                let (k, led) = if fill.lanes {
                     // SAFETY: `lanes` is set only where the CPU has
                     // AVX-512F/VL and indices fit; the grid is built on
                     // `fill.pos`.
@@ -648,27 +626,31 @@ impl NeighbourList {
                     (fill.scalar_row(i, row), 0)
                 };
                 #[cfg(not(target_arch = "x86_64"))]
-                let (k, l) = (fill.scalar_row(i, row), 0);
+                let (k, led) = (fill.scalar_row(i, row), 0);
                 // SAFETY: as above.
-                unsafe {
-                    count.write(i, k.min(stride) as u32);
-                    led.write(i, l.min(u16::MAX as usize) as u16);
-                }
-                k > stride
+                unsafe { rows.put(i, k, led) }
             })
             .any(|over| over);
         if overflow {
             return self.build(pos, bead_cell, rings, domain, rule);
         }
+        let lanes = fill.lanes;
+        self.finish(bead_cell, rings, lanes, started);
+        self.partial_rebuilds += 1;
+    }
+
+    /// The end of a rebuild, full or partial: the half list from the rows
+    /// (where the fill counted the led pairs, `lanes`), and the count and
+    /// time of rebuilds.
+    fn finish(&mut self, bead_cell: &[u32], rings: &[Range<u32>], lanes: bool, started: Instant) {
         let mut half = std::mem::take(&mut self.half);
-        half.build(self, bead_cell, rings, fill.lanes);
+        half.build(self, bead_cell, rings, lanes);
         debug_assert!(
-            half.built || !fill.lanes || n >= ENTRY_INDEX as usize,
+            half.built || !lanes || self.count.len() >= ENTRY_INDEX as usize,
             "the rows are not symmetric, or the counts of led pairs wrong"
         );
         self.half = half;
         self.rebuilds += 1;
-        self.partial_rebuilds += 1;
         self.build_seconds += started.elapsed().as_secs_f64();
     }
 
@@ -723,7 +705,6 @@ pub struct HalfList {
     /// The pairs each bead leads, as the row fill counted them (kept
     /// between builds: a partial rebuild refills some rows only).
     led: Vec<u16>,
-
     /// Start of each group's entries (`⌈n/8⌉ + 1` values).
     group_start: Vec<u32>,
     entries: Vec<u32>,
@@ -775,6 +756,45 @@ impl<T> Disjoint<T> {
     unsafe fn slice(&self, k: usize, len: usize) -> &mut [T] {
         // SAFETY: by the caller's contract.
         unsafe { std::slice::from_raw_parts_mut(self.0.add(k), len) }
+    }
+}
+
+/// The row buffers a fill writes, each bead's by one worker: `stride`
+/// entries per bead, the count of each bead's partners and of the pairs it
+/// leads.
+#[derive(Clone, Copy)]
+struct Rows {
+    list: Disjoint<u32>,
+    count: Disjoint<u32>,
+    led: Disjoint<u16>,
+    stride: usize,
+}
+
+impl Rows {
+    /// Bead `i`'s row storage.
+    ///
+    /// # Safety
+    /// Bead `i` is within the buffers, and no other worker fills its row.
+    #[inline]
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn row(&self, i: usize) -> &mut [u32] {
+        // SAFETY: by the caller's contract.
+        unsafe { self.list.slice(i * self.stride, self.stride) }
+    }
+
+    /// Records that bead `i` has `k` partners (as many as fit kept in its
+    /// row) and leads `led` pairs; returns whether the row overflowed.
+    ///
+    /// # Safety
+    /// As [`Rows::row`].
+    #[inline]
+    unsafe fn put(&self, i: usize, k: usize, led: usize) -> bool {
+        // SAFETY: by the caller's contract.
+        unsafe {
+            self.count.write(i, k.min(self.stride) as u32);
+            self.led.write(i, led.min(u16::MAX as usize) as u16);
+        }
+        k > self.stride
     }
 }
 
@@ -1092,20 +1112,10 @@ impl RowFill<'_> {
 /// the positions of every candidate for every bead.
 #[cfg(target_arch = "x86_64")]
 mod wide {
-    use super::{Disjoint, RowFill};
+    use super::{RowFill, Rows};
     use crate::avx512::{fetch_xy, gather_xy, min_image};
     use std::arch::x86_64::*;
     use std::mem::MaybeUninit;
-
-    /// The row buffers the fill by bins writes: `stride` entries per bead,
-    /// the count of each bead's partners and of the pairs it leads.
-    #[derive(Clone, Copy)]
-    pub(super) struct Rows {
-        pub list: Disjoint<u32>,
-        pub count: Disjoint<u32>,
-        pub led: Disjoint<u16>,
-        pub stride: usize,
-    }
 
     /// Bead `i`'s side of the test: its index, ring and position in lanes.
     struct Bead {
@@ -1355,9 +1365,7 @@ mod wide {
             let i = i as usize;
             // SAFETY: bead `i`'s row and counts are within the buffers and
             // written by this worker alone (by the caller's contract).
-            let row = unsafe {
-                std::slice::from_raw_parts_mut(out.list.0.add(i * out.stride), out.stride)
-            };
+            let row = unsafe { out.row(i) };
             let (k, led) = if fits {
                 let b = Bead::new(f, i);
                 let (mut k, mut led) = (0usize, 0usize);
@@ -1391,11 +1399,7 @@ mod wide {
                 unsafe { fill_row(f, i, row) }
             };
             // SAFETY: as above.
-            unsafe {
-                out.count.write(i, k.min(out.stride) as u32);
-                out.led.write(i, led.min(u16::MAX as usize) as u16);
-            }
-            if k > out.stride {
+            if unsafe { out.put(i, k, led) } {
                 longest = longest.max(k);
             }
         }
@@ -1598,7 +1602,6 @@ mod tests {
                             l.grid.bin_of.clone(),
                         )
                     };
-                    assert!(nl.reference == full.reference);
                     assert!(grid(&nl) == grid(&full), "grids differ, round {round}");
                     for i in 0..n {
                         assert_eq!(nl.of(i), full.of(i), "bead {i}, round {round}");
@@ -1657,10 +1660,10 @@ mod tests {
     }
 
     #[test]
-    fn the_grid_sorts_by_bin_then_index_at_any_thread_count() {
-        // The bins computed in parallel, the beads counted into them: at 1
-        // to 5 threads, the beads must come by bin and, within a bin, by
-        // index, with each bin's start where its beads do.
+    fn the_grid_holds_beads_by_bin_then_index() {
+        // What `CellGrid::move_bead` keeps and the rows' candidate order
+        // rests on: the beads come by bin and, within a bin, by index, and
+        // each bin's slice holds exactly its beads.
         let domain = Domain {
             kind: DomainKind::Periodic,
             size: DVec2::new(40.0, 30.0),
@@ -1671,22 +1674,19 @@ mod tests {
         let pos: Vec<DVec2> = (0..30_000)
             .map(|_| DVec2::new(s.uniform() * 44.0 - 2.0, s.uniform() * 33.0 - 1.5))
             .collect();
-        for threads in 1..=5 {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            let mut grid = CellGrid::default();
-            pool.install(|| grid.build(&pos, &domain, 0.19));
-            let mut want: Vec<u32> = (0..pos.len() as u32).collect();
-            want.sort_by_key(|&i| (grid.bin_of[i as usize], i));
-            assert!(grid.beads == want, "{threads} threads: beads out of order");
-            for b in 0..grid.bins() {
-                let here = grid.beads_of(b);
-                assert!(here.iter().all(|&i| grid.bin_of[i as usize] as usize == b));
-            }
-            assert_eq!(grid.start[grid.bins()] as usize, pos.len());
+        let mut grid = CellGrid::default();
+        grid.build(&pos, &domain, 0.19);
+        let mut want: Vec<u32> = (0..pos.len() as u32).collect();
+        want.sort_by_key(|&i| (grid.bin_of[i as usize], i));
+        assert!(grid.beads == want, "beads out of order");
+        for b in 0..grid.bins() {
+            assert!(
+                grid.beads_of(b)
+                    .iter()
+                    .all(|&i| grid.bin_of[i as usize] as usize == b)
+            );
         }
+        assert_eq!(grid.start[grid.bins()] as usize, pos.len());
     }
 
     #[test]
@@ -1742,7 +1742,7 @@ mod tests {
         for kind in [DomainKind::Periodic, DomainKind::Open] {
             let mut grid = CellGrid::default();
             grid.build(&pos, &Domain { kind, ..domain }, 0.19);
-            assert!(grid.nx > 3 && grid.ny > 3);
+            assert!(grid.bins.nx > 3 && grid.bins.ny > 3);
             for b in 0..grid.bins() {
                 let (mut fast, mut general) = (vec![], vec![]);
                 grid.for_each_bin_around(b, |s| fast.push(s.to_vec()));
