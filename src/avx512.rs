@@ -43,36 +43,18 @@ pub unsafe fn gather_xy(v: *const f64, mask: __mmask8, idx: __m256i) -> (__m512d
 /// The CPU must have AVX-512F and AVX-512VL.
 #[target_feature(enable = "avx512f,avx512vl")]
 pub unsafe fn probe() -> Fetch {
-    const BEADS: usize = 2048;
-    let v: Vec<f64> = (0..2 * BEADS).map(|k| k as f64).collect();
-    let idx: Vec<u32> = (0..BEADS as u32)
-        .map(|k| k.wrapping_mul(2_654_435_761) % BEADS as u32)
-        .collect();
-    let time = |how: Fetch| {
-        let mut best = std::time::Duration::MAX;
+    Fetch::faster_by(|how, v, idx| {
         let mut sum = _mm512_setzero_pd();
-        for _ in 0..5 {
-            let t = std::time::Instant::now();
-            for c in idx.chunks_exact(8) {
-                // SAFETY: the indices are below `BEADS`; the slice holds 8.
-                let (x, y) = unsafe {
-                    let i = _mm256_loadu_si256(c.as_ptr() as *const __m256i);
-                    fetch_xy(how, v.as_ptr(), 0xff, i)
-                };
-                sum = _mm512_add_pd(sum, _mm512_add_pd(x, y));
-            }
-            best = best.min(t.elapsed());
+        for c in idx.chunks_exact(8) {
+            // SAFETY: the indices are bead indices of `v`; the slice holds 8.
+            let (x, y) = unsafe {
+                let i = _mm256_loadu_si256(c.as_ptr() as *const __m256i);
+                fetch_xy(how, v.as_ptr(), 0xff, i)
+            };
+            sum = _mm512_add_pd(sum, _mm512_add_pd(x, y));
         }
-        (best, _mm512_reduce_add_pd(sum))
-    };
-    let (gather, a) = time(Fetch::Gather);
-    let (loads, b) = time(Fetch::Loads);
-    assert_eq!(a.to_bits(), b.to_bits(), "the two fetches disagree");
-    if loads < gather {
-        Fetch::Loads
-    } else {
-        Fetch::Gather
-    }
+        _mm512_reduce_add_pd(sum)
+    })
 }
 
 /// `x` and `y` of the beads `idx` (masked lanes zero), fetched `how`.
@@ -231,9 +213,18 @@ fn round_half_away(q: __m512d) -> __m512d {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::config::DomainKind;
+
+    /// Separations for the minimum-image tests in a 7.5 × 3 box: near and
+    /// across the boundary, exact halves and multiples of a side, both
+    /// signs, far beyond one side, and zero.
+    pub(crate) const FOLD_CASES: [f64; 31] = [
+        0.1, -0.2, 3.74, 3.76, -3.76, 7.4, -7.49, 3.75, -3.75, 11.25, -11.25, 15.0, 22.6, -1e3,
+        0.0, -0.0, 1.5, -1.5, 4.5, -4.5, 2.9, -2.9, 6.0, 1e-300, 18.75, -18.75, 7.5, -7.5, 37.5,
+        -4.5, 1.2,
+    ];
 
     #[test]
     fn loads_fetch_what_gathers_fetch() {
@@ -294,13 +285,7 @@ mod tests {
             wall_stiffness: 0.0,
             wall_range: 0.0,
         };
-        // Near and across the boundary, exact halves and multiples of a
-        // side, both signs, far beyond one side, and zero.
-        let xs = [
-            0.1, -0.2, 3.74, 3.76, -3.76, 7.4, -7.49, 3.75, -3.75, 11.25, -11.25, 15.0, 22.6, -1e3,
-            0.0, -0.0, 1.5, -1.5, 4.5, -4.5, 2.9, -2.9, 6.0, 1e-300, 18.75, -18.75, 7.5, -7.5,
-            37.5, -4.5, 1.2,
-        ];
+        let xs = FOLD_CASES;
         for kind in [DomainKind::Periodic, DomainKind::Open] {
             domain.kind = kind;
             for c in xs.chunks(8) {

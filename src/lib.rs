@@ -8,6 +8,8 @@
 
 pub mod analysis;
 #[cfg(target_arch = "x86_64")]
+pub mod avx2;
+#[cfg(target_arch = "x86_64")]
 pub mod avx512;
 pub mod bench;
 pub mod checkpoint;

@@ -599,14 +599,14 @@ fn load(path: &Path, set: &[String]) -> Result<Scenario, ExitCode> {
 }
 
 /// Which force loop a simulation's step takes, for the bench report (and
-/// for the eight lanes, how they fetch scattered values).
+/// for the lane loops, how they fetch scattered values).
 fn force_loop(sim: &cedem::simulation::Simulation) -> String {
-    let lanes =
-        cedem::forces::uses_lanes(&sim.model, &sim.neighbours, sim.tissue.n_beads(), sim.terms);
-    if lanes {
-        format!("eight lanes (AVX-512), {}", sim.terms.fetching().name())
-    } else {
-        "bead by bead".into()
+    use cedem::forces::ForceLoop;
+    let how =
+        cedem::forces::force_loop(&sim.model, &sim.neighbours, sim.tissue.n_beads(), sim.terms);
+    match how {
+        ForceLoop::Bead => how.name().into(),
+        _ => format!("{}, {}", how.name(), sim.terms.fetching().name()),
     }
 }
 

@@ -316,8 +316,8 @@ pub struct NeighbourList {
     /// for tests).
     scalar: bool,
     /// The rows' pairs of different rings, each once (built with the rows
-    /// where the CPU has AVX-512, for the force loop that computes each
-    /// pair once).
+    /// where the CPU has AVX-512 or AVX2, for the lane loops that compute
+    /// each pair once: [`builds_half_list`]).
     half: HalfList,
     /// The pair rule of the last build (a partial rebuild keeps it).
     rule: Option<PairRule>,
@@ -347,6 +347,20 @@ pub const PARTIAL_REBUILD_LIMIT: f64 = 1.0 / 16.0;
 /// by one saves little over the fill by bins, and the full build keeps the
 /// buffer of those rows small.
 pub const REFILL_LIMIT: f64 = 0.25;
+
+/// Whether rebuilds also build the rows' [`HalfList`]: where the CPU runs
+/// one of the lane loops that sum it (AVX-512 or AVX2, `forces::wide` and
+/// `forces::four`).
+pub fn builds_half_list() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        crate::avx512::available() || crate::avx2::available()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
 
 /// Ring distance between beads `i` and `j` of a ring of `n` beads stored contiguously.
 #[inline]
@@ -500,19 +514,22 @@ impl NeighbourList {
                     .max()
                     .unwrap_or(0)
             } else {
-                Self::fill_rows(&fill, &mut self.list, &mut self.count, stride)
+                let led = &mut self.half.led;
+                Self::fill_rows(&fill, &mut self.list, &mut self.count, led, stride)
             };
             #[cfg(not(target_arch = "x86_64"))]
-            let overflow = Self::fill_rows(&fill, &mut self.list, &mut self.count, stride);
+            let overflow = {
+                let led = &mut self.half.led;
+                Self::fill_rows(&fill, &mut self.list, &mut self.count, led, stride)
+            };
             if overflow == 0 {
                 break;
             }
             // Room for a little growth, so that a denser tissue rarely rebuilds twice.
             self.stride = overflow + overflow / 4 + 2;
         }
-        let lanes = fill.lanes;
         self.rule = Some(rule);
-        self.finish(bead_cell, rings, lanes, started);
+        self.finish(bead_cell, rings, started);
     }
 
     /// Brings the list up to date once some bead has moved more than half
@@ -623,10 +640,10 @@ impl NeighbourList {
                     // `fill.pos`.
                     unsafe { wide::fill_row(&fill, i, row) }
                 } else {
-                    (fill.scalar_row(i, row), 0)
+                    fill.scalar_row(i, row)
                 };
                 #[cfg(not(target_arch = "x86_64"))]
-                let (k, led) = (fill.scalar_row(i, row), 0);
+                let (k, led) = fill.scalar_row(i, row);
                 // SAFETY: as above.
                 unsafe { rows.put(i, k, led) }
             })
@@ -634,19 +651,19 @@ impl NeighbourList {
         if overflow {
             return self.build(pos, bead_cell, rings, domain, rule);
         }
-        let lanes = fill.lanes;
-        self.finish(bead_cell, rings, lanes, started);
+        self.finish(bead_cell, rings, started);
         self.partial_rebuilds += 1;
     }
 
     /// The end of a rebuild, full or partial: the half list from the rows
-    /// (where the fill counted the led pairs, `lanes`), and the count and
-    /// time of rebuilds.
-    fn finish(&mut self, bead_cell: &[u32], rings: &[Range<u32>], lanes: bool, started: Instant) {
+    /// (where a force loop sums it: [`builds_half_list`], and not for
+    /// `scalar` lists), and the count and time of rebuilds.
+    fn finish(&mut self, bead_cell: &[u32], rings: &[Range<u32>], started: Instant) {
+        let wanted = !self.scalar && builds_half_list();
         let mut half = std::mem::take(&mut self.half);
-        half.build(self, bead_cell, rings, lanes);
+        half.build(self, bead_cell, rings, wanted);
         debug_assert!(
-            half.built || !lanes || self.count.len() >= ENTRY_INDEX as usize,
+            half.built || !wanted || self.count.len() >= ENTRY_INDEX as usize,
             "the rows are not symmetric, or the counts of led pairs wrong"
         );
         self.half = half;
@@ -659,13 +676,21 @@ impl NeighbourList {
     /// beyond the stride (0 if none). The fill where lanes are not
     /// available, and the reference the lanes' fill by bins is tested
     /// against.
-    fn fill_rows(fill: &RowFill, list: &mut [u32], count: &mut [u32], stride: usize) -> usize {
+    fn fill_rows(
+        fill: &RowFill,
+        list: &mut [u32],
+        count: &mut [u32],
+        led: &mut [u16],
+        stride: usize,
+    ) -> usize {
         list.par_chunks_mut(stride)
             .zip(count.par_iter_mut())
+            .zip(led.par_iter_mut())
             .enumerate()
-            .map(|(i, (row, count))| {
-                let k = fill.scalar_row(i, row);
+            .map(|(i, ((row, count), led))| {
+                let (k, l) = fill.scalar_row(i, row);
                 *count = k.min(stride) as u32;
+                *led = l.min(u16::MAX as usize) as u16;
                 if k > stride { k } else { 0 }
             })
             .max()
@@ -673,7 +698,8 @@ impl NeighbourList {
     }
 
     /// The rows' pairs of beads of different rings, each once, where they
-    /// were built (on CPUs with AVX-512, for `forces`' eight-lane loop).
+    /// were built (on CPUs with AVX-512 or AVX2, for `forces`' lane loops:
+    /// [`builds_half_list`]).
     pub fn half(&self) -> Option<&HalfList> {
         self.half.built.then_some(&self.half)
     }
@@ -823,21 +849,14 @@ impl HalfList {
 
     /// Builds the half list of `nl`'s rows (complete, so symmetric: `j` is
     /// in `i`'s row exactly when `i` is in `j`'s) from the pairs each bead
-    /// leads as the row fill counted them into `led` (`counted`:
-    /// where the fill ran in lanes, so where the CPU has AVX-512), if every
+    /// leads as the row fill counted them into `led`, if `wanted` and every
     /// index fits the entry bits; otherwise marks it unbuilt.
-    fn build(
-        &mut self,
-        nl: &NeighbourList,
-        bead_cell: &[u32],
-        rings: &[Range<u32>],
-        counted: bool,
-    ) {
+    fn build(&mut self, nl: &NeighbourList, bead_cell: &[u32], rings: &[Range<u32>], wanted: bool) {
         let n = nl.count.len();
         let groups = n.div_ceil(8);
         let (list, count, stride) = (&nl.list, &nl.count, nl.stride);
         self.built = false;
-        if !counted || n >= ENTRY_INDEX as usize {
+        if !wanted || n >= ENTRY_INDEX as usize {
             return;
         }
         // Each group's rows of eight (its longest row), and all the rows'
@@ -1058,10 +1077,11 @@ impl RowFill<'_> {
     }
 
     /// Fills bead `i`'s row with its partners in `rule` (as many as fit)
-    /// and returns how many there are: the candidates of the grid in its
+    /// and returns how many there are (the candidates of the grid in its
     /// order, less `i` itself and the pairs of one ring that `rule` drops,
-    /// within the list radius.
-    fn scalar_row(&self, i: usize, row: &mut [u32]) -> usize {
+    /// within the list radius) and how many of them are of later rings
+    /// (the pairs `i` leads in the half list).
+    fn scalar_row(&self, i: usize, row: &mut [u32]) -> (usize, usize) {
         let RowFill {
             grid,
             pos,
@@ -1074,7 +1094,8 @@ impl RowFill<'_> {
         let c2 = rule.cutoff * rule.cutoff;
         let ci = bead_cell[i];
         let xi = pos[i];
-        let mut k = 0usize;
+        let ring_end = rings[ci as usize].end as usize;
+        let (mut k, mut led) = (0usize, 0usize);
         grid.for_each_candidate(i, |j| {
             if j == i {
                 return;
@@ -1093,9 +1114,10 @@ impl RowFill<'_> {
                     row[k] = j as u32;
                 }
                 k += 1;
+                led += usize::from(j >= ring_end);
             }
         });
-        k
+        (k, led)
     }
 }
 
@@ -1478,13 +1500,13 @@ mod tests {
             p.y *= 0.3;
         }
         flat.set_terms(flat.terms);
-        if !crate::avx512::available() {
+        if !builds_half_list() {
             assert!(mixture.neighbours.half().is_none());
             return;
         }
         for sim in [&mixture, &flat] {
             let (nl, t) = (&sim.neighbours, &sim.tissue);
-            let h = nl.half().expect("built where the CPU has AVX-512");
+            let h = nl.half().expect("built where the CPU has AVX-512 or AVX2");
             let (first, second) = h.pairs();
             let mut named = vec![0u8; first.len()];
             let (mut same, mut expected) = (0, 0);
@@ -1607,7 +1629,7 @@ mod tests {
                         assert_eq!(nl.of(i), full.of(i), "bead {i}, round {round}");
                     }
                     assert!(nl.half() == full.half(), "half lists differ, round {round}");
-                    assert_eq!(nl.half().is_some(), !scalar && crate::avx512::available());
+                    assert_eq!(nl.half().is_some(), !scalar && builds_half_list());
                 }
             }
         }
@@ -1622,7 +1644,7 @@ mod tests {
         // unbuilt (the force loop then takes the rows), and the intact list
         // builds it.
         use crate::config::Scenario;
-        if !crate::avx512::available() {
+        if !builds_half_list() {
             return;
         }
         let sim = crate::bench::confluent_tissue(&Scenario::default(), 3000, 2);

@@ -5,12 +5,15 @@
 //! fixed order (bonds, bond damping, pressure, bending, drag, contacts in
 //! neighbour-list order, walls, noise), so the forces are bit-identical at
 //! any thread count. Where the CPU has AVX-512, `wide` runs the same loop
-//! eight beads at a time with the same bits.
+//! eight beads at a time with the same bits; where it has AVX2 only, `four`
+//! runs it four beads at a time, also with the same bits.
 
 pub mod bending;
 pub mod bonds;
 pub mod contact;
 pub mod drag;
+#[cfg(target_arch = "x86_64")]
+mod four;
 pub mod friction;
 pub mod lanes;
 pub mod noise;
@@ -35,13 +38,14 @@ pub struct Terms {
     pub pressure: bool,
     /// Inter-membrane friction.
     pub friction: bool,
-    /// Use the eight-lane loop (`forces::wide`) where the CPU has AVX-512.
-    /// `false` keeps to the bead-by-bead loop: the same bits, slower (for
-    /// comparisons: `cedem bench --scalar`).
+    /// Use a lane loop where the CPU has one: eight lanes (`forces::wide`)
+    /// with AVX-512, four (`forces::four`) with AVX2. `false` keeps to the
+    /// bead-by-bead loop: the same bits, slower (for comparisons: `cedem
+    /// bench --scalar`).
     pub lanes: bool,
-    /// How the eight-lane loop fetches scattered values; `None`: the
-    /// faster way on this machine ([`Fetch::fastest`]). The same bits
-    /// either way (`cedem bench --fetch`).
+    /// How the lane loops fetch scattered values; `None`: the faster way on
+    /// this machine ([`Fetch::fastest`]). The same bits either way (`cedem
+    /// bench --fetch`).
     pub fetch: Option<Fetch>,
 }
 
@@ -57,7 +61,7 @@ impl Default for Terms {
 }
 
 impl Terms {
-    /// How the eight-lane loop fetches: `fetch`, or the faster way on this
+    /// How the lane loops fetch: `fetch`, or the faster way on this
     /// machine where it is not set.
     pub fn fetching(&self) -> Fetch {
         self.fetch.unwrap_or_else(Fetch::fastest)
@@ -73,8 +77,8 @@ impl Terms {
     }
 }
 
-/// How the loops fetch eight values from eight places: by the CPU's gather
-/// instructions, or by eight plain loads assembled in a register. Both give
+/// How the lane loops fetch a register's values from as many places: by the
+/// CPU's gather instructions, or by plain loads assembled in a register. Both give
 /// the same values, so the same bits; which is faster depends on the
 /// machine (on CPUs whose microcode mitigates Gather Data Sampling a gather
 /// costs several times eight loads).
@@ -82,7 +86,7 @@ impl Terms {
 pub enum Fetch {
     /// `vgatherdpd` and `vpgatherdd`.
     Gather,
-    /// Eight 16-byte (or 4-byte) loads.
+    /// One 16-byte (or 4-byte) load per lane.
     Loads,
 }
 
@@ -95,8 +99,40 @@ impl Fetch {
         }
     }
 
+    /// The faster of the two by `pass`, which fetches the positions of the
+    /// beads `order` (2 048 beads, 32 KiB, scattered) from `positions` once
+    /// and returns a checksum: the best of five passes each way. Panics if
+    /// the two checksums differ.
+    #[cfg(target_arch = "x86_64")]
+    pub(crate) fn faster_by(pass: impl Fn(Fetch, &[f64], &[u32]) -> f64) -> Fetch {
+        const BEADS: usize = 2048;
+        let positions: Vec<f64> = (0..2 * BEADS).map(|k| k as f64).collect();
+        let order: Vec<u32> = (0..BEADS as u32)
+            .map(|k| k.wrapping_mul(2_654_435_761) % BEADS as u32)
+            .collect();
+        let time = |how: Fetch| {
+            let mut best = std::time::Duration::MAX;
+            let mut sum = 0.0;
+            for _ in 0..5 {
+                let t = std::time::Instant::now();
+                sum = pass(how, &positions, &order);
+                best = best.min(t.elapsed());
+            }
+            (best, sum)
+        };
+        let (gather, a) = time(Fetch::Gather);
+        let (loads, b) = time(Fetch::Loads);
+        assert_eq!(a.to_bits(), b.to_bits(), "the two fetches disagree");
+        if loads < gather {
+            Fetch::Loads
+        } else {
+            Fetch::Gather
+        }
+    }
+
     /// The faster of the two on this machine, measured once per process
-    /// ([`crate::avx512::probe`]); `CEDEM_FETCH=gathers` or `CEDEM_FETCH=loads` sets it.
+    /// ([`crate::avx512::probe`], or [`crate::avx2::probe`] where the CPU
+    /// has AVX2 only); `CEDEM_FETCH=gathers` or `CEDEM_FETCH=loads` sets it.
     pub fn fastest() -> Fetch {
         static CHOICE: std::sync::OnceLock<Fetch> = std::sync::OnceLock::new();
         *CHOICE.get_or_init(|| match std::env::var("CEDEM_FETCH").as_deref() {
@@ -105,22 +141,60 @@ impl Fetch {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `probe` needs AVX-512F/VL, checked first.
             _ if crate::avx512::available() => unsafe { crate::avx512::probe() },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `probe` needs AVX2, checked first.
+            _ if crate::avx2::available() => unsafe { crate::avx2::probe() },
             _ => Fetch::Gather,
         })
     }
 }
 
-/// Whether [`compute`] takes the eight-lane loop for this model and list
-/// (AVX-512 present, `terms.lanes` on, indices within its 32-bit range).
-pub fn uses_lanes(model: &Model, nl: &NeighbourList, beads: usize, terms: Terms) -> bool {
+/// The loop [`compute`] takes: all three give the same bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ForceLoop {
+    /// Eight beads at a time with AVX-512 (`forces::wide`).
+    Eight,
+    /// Four beads at a time with AVX2 (`forces::four`), on the half list.
+    Four,
+    /// Bead by bead.
+    Bead,
+}
+
+impl ForceLoop {
+    /// The name `cedem bench` reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            ForceLoop::Eight => "eight lanes (AVX-512)",
+            ForceLoop::Four => "four lanes (AVX2)",
+            ForceLoop::Bead => "bead by bead",
+        }
+    }
+}
+
+/// Which loop [`compute`] takes for this model and list: eight lanes where
+/// the CPU has AVX-512 (and indices are within its 32-bit range), else four
+/// where it has AVX2 and the half list is built with a symmetric adhesion
+/// table, else bead by bead (and always with `terms.lanes` off).
+pub fn force_loop(model: &Model, nl: &NeighbourList, beads: usize, terms: Terms) -> ForceLoop {
     #[cfg(target_arch = "x86_64")]
     {
-        terms.lanes && wide::supported(model, beads, nl.rows().2)
+        if !terms.lanes {
+            ForceLoop::Bead
+        } else if wide::supported(model, beads, nl.rows().2) {
+            ForceLoop::Eight
+        } else if four::supported(model, beads)
+            && nl.half().is_some()
+            && symmetric(&model.adhesion, model.types.len())
+        {
+            ForceLoop::Four
+        } else {
+            ForceLoop::Bead
+        }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
         let _ = (model, nl, beads, terms);
-        false
+        ForceLoop::Bead
     }
 }
 
@@ -282,11 +356,13 @@ fn kernel(
         (f, fc)
     };
 
-    // Eight beads at a time where the CPU and the model allow
-    // (`wide::eight`); the closure above for the others, bead by bead.
+    // Eight or four beads at a time where the CPU and the model allow
+    // (`wide::eight`, `four::four`); the closure above for the others, bead
+    // by bead.
     #[cfg(target_arch = "x86_64")]
     let (list, count, stride) = nl.rows();
-    let wide_ok = uses_lanes(model, nl, pos.len(), terms);
+    let how = force_loop(model, nl, pos.len(), terms);
+    let (wide_ok, four_ok) = (how == ForceLoop::Eight, how == ForceLoop::Four);
     // The tables as the lanes read them, once per call (`base` is called
     // for each pass).
     #[cfg(target_arch = "x86_64")]
@@ -341,7 +417,7 @@ fn kernel(
     #[cfg(target_arch = "x86_64")]
     let half = nl
         .half()
-        .filter(|_| wide_ok && symmetric(&model.adhesion, nt));
+        .filter(|_| four_ok || (wide_ok && symmetric(&model.adhesion, nt)));
     #[cfg(target_arch = "x86_64")]
     if let Some(h) = half {
         let (first, second) = h.pairs();
@@ -358,9 +434,17 @@ fn kernel(
             .zip(pairs.near[..blocks].par_chunks_mut(PAIR_BLOCKS))
             .enumerate()
             .for_each(|(c, (f, near))| {
-                // SAFETY: `wide::supported` checked the CPU; the half list
-                // holds bead indices of different rings.
-                unsafe { wide::pair_forces(&e, first, second, 8 * PAIR_BLOCKS * c, f, near) };
+                let p0 = 8 * PAIR_BLOCKS * c;
+                // SAFETY: `wide::supported` or `four::supported` checked
+                // the CPU; the half list holds bead indices of different
+                // rings.
+                unsafe {
+                    if four_ok {
+                        four::pair_forces(&e, first, second, p0, f, near)
+                    } else {
+                        wide::pair_forces(&e, first, second, p0, f, near)
+                    }
+                };
             });
     }
     #[cfg(target_arch = "x86_64")]
@@ -399,6 +483,17 @@ fn kernel(
                             wide::eight(&e, i0 + k, flat_mut(f8), flat_mut(c8), None, carry)
                         });
                         k += 8;
+                    }
+                    #[cfg(target_arch = "x86_64")]
+                    while four_ok && k + 4 <= f_out.len() {
+                        let (f4, c4) = (&mut f_out[k..k + 4], &mut c_out[k..k + 4]);
+                        // SAFETY: `four::supported` checked the CPU; the
+                        // tissue's topology and the list are consistent,
+                        // `i0 + k` is a multiple of 4 and the half list set.
+                        carry = Some(unsafe {
+                            four::four(&e, i0 + k, flat_mut(f4), flat_mut(c4), None, carry)
+                        });
+                        k += 4;
                     }
                     for k in k..f_out.len() {
                         let i = i0 + k;
@@ -439,6 +534,26 @@ fn kernel(
                             )
                         });
                         k += 8;
+                    }
+                    #[cfg(target_arch = "x86_64")]
+                    while four_ok && k + 4 <= f_out.len() {
+                        let (f4, c4, v4) = (
+                            &mut f_out[k..k + 4],
+                            &mut c_out[k..k + 4],
+                            &mut v_out[k..k + 4],
+                        );
+                        // SAFETY: as above.
+                        carry = Some(unsafe {
+                            four::four(
+                                &e,
+                                i0 + k,
+                                flat_mut(f4),
+                                flat_mut(c4),
+                                Some((flat_mut(v4), h)),
+                                carry,
+                            )
+                        });
+                        k += 4;
                     }
                     for k in k..f_out.len() {
                         let (f, fc) = bead(i0 + k, v_out[k], None);
@@ -711,9 +826,22 @@ mod tests {
         alike.model.friction = vec![0.4; 4];
         // Where the half list is built, the loop takes the pairs from it,
         // except with the three types' asymmetric adhesion table.
-        let half = crate::avx512::available();
+        let half = crate::neighbours::builds_half_list();
         assert_eq!(mixture.neighbours.half().is_some(), half);
         assert!(!symmetric(&three.model.adhesion, 3) && symmetric(&mixture.model.adhesion, 2));
+        // The loop each CPU takes: eight lanes with AVX-512; four with AVX2
+        // where the half list is built (not with the asymmetric table).
+        let loop_of = |sim: &Simulation| {
+            force_loop(&sim.model, &sim.neighbours, sim.tissue.n_beads(), sim.terms)
+        };
+        #[cfg(target_arch = "x86_64")]
+        if crate::avx512::available() {
+            assert_eq!(loop_of(&mixture), ForceLoop::Eight);
+        } else if crate::avx2::available() {
+            assert_eq!(loop_of(&mixture), ForceLoop::Four);
+            assert_eq!(loop_of(&rubbing), ForceLoop::Four);
+            assert_eq!(loop_of(&three), ForceLoop::Bead);
+        }
         for sim in [
             &confluent(3000),
             &confluent(1003),

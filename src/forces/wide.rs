@@ -1,4 +1,6 @@
-//! The gather loop eight beads at a time, with AVX-512.
+//! The gather loop eight beads at a time, with AVX-512 (and what the
+//! four-lane AVX2 loop, [`super::four`], shares with it: the inputs
+//! [`Eight`], the carried bond, the type-pair tables, the own-ring sum).
 //!
 //! Each of the eight lanes of a vector register holds one bead and performs,
 //! for that bead, the IEEE operations of the per-bead formulas in the term
@@ -29,7 +31,8 @@ use crate::neighbours::{ENTRY_INDEX, HalfList, NO_ENTRY, PARTNER, SAME_RING};
 use glam::DVec2;
 use std::arch::x86_64::*;
 
-/// What the vector loop reads: the model's constants and the raw arrays.
+/// What the lane loops (eight lanes here, four in [`super::four`]) read:
+/// the model's constants and the raw arrays.
 pub(super) struct Eight<'a> {
     /// Positions as `[x0, y0, x1, y1, …]`.
     pub pos: &'a [f64],
@@ -183,9 +186,39 @@ fn per_lane(fx: __m512d, fy: __m512d, f: impl Fn(usize, DVec2) -> DVec2) -> (__m
     unsafe { (_mm512_loadu_pd(ax.as_ptr()), _mm512_loadu_pd(ay.as_ptr())) }
 }
 
+/// Bead `i`'s bond damping (both bonds), the bead-by-bead loop's
+/// operations: the rare terms below are added lane by lane with them.
+pub(super) fn damping_at(e: &Eight, i: usize) -> DVec2 {
+    let (ip, inx) = (e.prev[i] as usize, e.next[i] as usize);
+    let (xi, vi) = (at(e.pos, i), at(e.vel, i));
+    bonds::damping_force(at(e.pos, ip) - xi, at(e.vel, ip) - vi, e.bond_damping)
+        + bonds::damping_force(at(e.pos, inx) - xi, at(e.vel, inx) - vi, e.bond_damping)
+}
+
+/// Bead `i`'s bending force.
+pub(super) fn bending_at(e: &Eight, i: usize) -> DVec2 {
+    let (ip, inx) = (e.prev[i] as usize, e.next[i] as usize);
+    let (ipp, inn) = (e.prev[ip] as usize, e.next[inx] as usize);
+    let x = [ipp, ip, i, inx, inn].map(|b| at(e.pos, b));
+    bending::force(x, e.bending)
+}
+
+/// Bead `i`'s force from the walls.
+pub(super) fn wall_at(e: &Eight, i: usize) -> DVec2 {
+    let d = e.domain;
+    walls::force(at(e.pos, i), d.size, d.wall_stiffness, d.wall_range)
+}
+
+/// Bead `i`'s noise force of this step.
+pub(super) fn noise_at(e: &Eight, n: &Noise, i: usize) -> DVec2 {
+    let c = e.bead_cell[i] as usize;
+    let local = i as u32 - e.rings[c].start;
+    noise::force(n.seed, n.step, n.cells[c].id, local, n.amplitude)
+}
+
 /// Bead `i` of a flat `[x0, y0, …]` array.
 #[inline(always)]
-fn at(v: &[f64], i: usize) -> DVec2 {
+pub(super) fn at(v: &[f64], i: usize) -> DVec2 {
     DVec2::new(v[2 * i], v[2 * i + 1])
 }
 
@@ -224,9 +257,9 @@ pub(super) fn small_type_params(types: &[crate::model::TypeParams]) -> Option<[[
 /// one value where every pair has it ([`uniform`]).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct PairTable<'a> {
-    values: &'a [f64],
+    pub values: &'a [f64],
     reg: Option<[f64; 8]>,
-    all: Option<f64>,
+    pub all: Option<f64>,
 }
 
 impl<'a> PairTable<'a> {
@@ -504,7 +537,7 @@ unsafe fn half_contacts(
 
 /// The self-repulsion of bead `i` from the beads of its own ring in its
 /// row, in row order, added to `f` (the row loop's same-ring lanes).
-fn own_ring(e: &Eight, h: &Half, i: usize, mut f: DVec2) -> DVec2 {
+pub(super) fn own_ring(e: &Eight, h: &Half, i: usize, mut f: DVec2) -> DVec2 {
     let law = contact::ContactLaw::own_ring(e.repulsion_stiffness, e.repulsion_range);
     let xi = at(e.pos, i);
     for en in h.list.entries(i) {
@@ -630,10 +663,10 @@ unsafe fn row_contacts(
 /// `i + 1`, takes as bead `i + 1`'s bond to its prev.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct NextBond {
-    x: f64,
-    y: f64,
-    r: f64,
-    ty: u32,
+    pub x: f64,
+    pub y: f64,
+    pub r: f64,
+    pub ty: u32,
 }
 
 /// Forces, contact forces and (with `kick = Some(h)`) kicked velocities of
@@ -758,17 +791,7 @@ pub(super) unsafe fn eight(
         };
 
         if e.bond_damping != 0.0 {
-            (fx, fy) = per_lane(fx, fy, |l, f| {
-                let i = i0 + l;
-                let (ip, inx) = (e.prev[i] as usize, e.next[i] as usize);
-                let (xi, vi) = (at(e.pos, i), at(e.vel, i));
-                f + (bonds::damping_force(at(e.pos, ip) - xi, at(e.vel, ip) - vi, e.bond_damping)
-                    + bonds::damping_force(
-                        at(e.pos, inx) - xi,
-                        at(e.vel, inx) - vi,
-                        e.bond_damping,
-                    ))
-            });
+            (fx, fy) = per_lane(fx, fy, |l, f| f + damping_at(e, i0 + l));
         }
 
         // Pressure: `0.5 P (s_y, −s_x)` with `s = x_next − x_prev`.
@@ -779,13 +802,7 @@ pub(super) unsafe fn eight(
             fy = _mm512_add_pd(fy, _mm512_mul_pd(hp, neg(sx)));
         }
         if e.bending != 0.0 {
-            (fx, fy) = per_lane(fx, fy, |l, f| {
-                let i = i0 + l;
-                let (ip, inx) = (e.prev[i] as usize, e.next[i] as usize);
-                let (ipp, inn) = (e.prev[ip] as usize, e.next[inx] as usize);
-                let x = [ipp, ip, i, inx, inn].map(|b| at(e.pos, b));
-                f + bending::force(x, e.bending)
-            });
+            (fx, fy) = per_lane(fx, fy, |l, f| f + bending_at(e, i0 + l));
         }
         // Drag: `−γ v`.
         let g = _mm512_set1_pd(-e.drag);
@@ -835,18 +852,10 @@ pub(super) unsafe fn eight(
         fx = _mm512_add_pd(fx, fcx);
         fy = _mm512_add_pd(fy, fcy);
         if e.walls {
-            let d = e.domain;
-            (fx, fy) = per_lane(fx, fy, |l, f| {
-                f + walls::force(at(e.pos, i0 + l), d.size, d.wall_stiffness, d.wall_range)
-            });
+            (fx, fy) = per_lane(fx, fy, |l, f| f + wall_at(e, i0 + l));
         }
         if let Some(n) = &e.noise {
-            (fx, fy) = per_lane(fx, fy, |l, f| {
-                let i = i0 + l;
-                let c = e.bead_cell[i] as usize;
-                let local = i as u32 - e.rings[c].start;
-                f + noise::force(n.seed, n.step, n.cells[c].id, local, n.amplitude)
-            });
+            (fx, fy) = per_lane(fx, fy, |l, f| f + noise_at(e, n, i0 + l));
         }
 
         let (a, b) = join(fx, fy);

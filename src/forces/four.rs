@@ -1,0 +1,522 @@
+//! The gather loop four beads at a time, with AVX2, for CPUs without
+//! AVX-512 (most laptops; AMD's Zen 1–3).
+//!
+//! It is [`super::wide`]'s loop on the half list in 256-bit registers: each
+//! of the four lanes holds one bead and performs that bead's IEEE
+//! operations in the order of the term files (no fused multiply-add), so
+//! every bead gets the bits of the scalar loop
+//! (`super::tests::eight_lanes_give_the_bits_of_the_scalar_loop` checks
+//! both lane loops, whichever the CPU runs). The contacts of beads of
+//! different rings come from the half list's pair forces ([`pair_forces`],
+//! each pair once, four to a register), each bead reading them in its row
+//! order; each bond is computed once. It runs only where the half list is
+//! built and the adhesion table symmetric; elsewhere (the row loop of
+//! [`super::wide`]) the bead-by-bead loop runs.
+//!
+//! What AVX2 lacks against AVX-512 is mask registers: a mask here is a
+//! register of all-ones or all-zeros lanes ([`crate::avx2`]), a masked add
+//! is an add and a blend, and `maskz` is an `and`. The bits are the same:
+//! a lane whose mask is clear keeps its value exactly.
+
+use super::Fetch;
+use super::wide::{
+    Eight, Half, NextBond, PairTable, bending_at, damping_at, noise_at, own_ring, wall_at,
+};
+use crate::avx2::{
+    bits, bits32, fetch_u32, fetch_xy, first_lanes, keep, load_xy4, min_image, narrow, neg, select,
+    store_xy4, wide,
+};
+use crate::model::Model;
+use crate::neighbours::{ENTRY_INDEX, NO_ENTRY, PARTNER, SAME_RING};
+use glam::DVec2;
+use std::arch::x86_64::*;
+
+/// Whether the four-lane loop can take this model (indices must fit 32-bit
+/// gather indices) and the CPU has AVX2; it also needs the half list and a
+/// symmetric adhesion table, which the caller checks.
+pub(super) fn supported(model: &Model, beads: usize) -> bool {
+    beads < (i32::MAX as usize) / 2
+        && model.adhesion.len() == model.types.len().pow(2)
+        && model.friction.len() == model.types.len().pow(2)
+        && crate::avx2::available()
+}
+
+/// `t[law]` in the lanes of `mask` (zero elsewhere): the one value where
+/// the table has one (`law` is not computed then), else a gather.
+///
+/// # Safety
+/// The CPU must have AVX2; every unmasked lane of `law()` must index the
+/// table.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn lookup(t: &PairTable, mask: __m256d, law: impl FnOnce() -> __m128i) -> __m256d {
+    if let Some(v) = t.all {
+        return keep(mask, _mm256_set1_pd(v));
+    }
+    let law = law();
+    // SAFETY: by the caller's contract (masked lanes are not read).
+    unsafe { _mm256_mask_i32gather_pd::<8>(_mm256_setzero_pd(), t.values.as_ptr(), law, mask) }
+}
+
+/// The contact law in lanes, [`super::contact::force`]'s operations (as
+/// `wide::contact_law`): `r = √r2`, `s = f(r) / r`, and the lanes where
+/// `r ≠ 0`.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn contact_law(
+    r2: __m256d,
+    (k_r, r_r): (__m256d, __m256d),
+    (k_a, r_a): (__m256d, __m256d),
+) -> (__m256d, __m256d) {
+    let zero = _mm256_setzero_pd();
+    let r = _mm256_sqrt_pd(r2);
+    let rep = keep(
+        _mm256_cmp_pd::<_CMP_LT_OQ>(r, r_r),
+        _mm256_mul_pd(k_r, _mm256_sub_pd(r_r, r)),
+    );
+    let adh = keep(
+        _mm256_cmp_pd::<_CMP_LT_OQ>(r, r_a),
+        _mm256_mul_pd(k_a, _mm256_sub_pd(r_a, r)),
+    );
+    let s = _mm256_div_pd(_mm256_sub_pd(_mm256_add_pd(zero, rep), adh), r);
+    (s, _mm256_cmp_pd::<_CMP_NEQ_UQ>(r, zero))
+}
+
+/// The contact forces of the half list's pairs from `p0`, eight at a time
+/// in two registers of four (`near.len()` blocks of eight, the last one
+/// short at the end of the list), on their first beads, as `[x, y, …]`
+/// into `out` (16 values a block), and which are within the contact range,
+/// as the bits of `near`: what `wide::pair_forces` writes.
+///
+/// # Safety
+/// The CPU must have AVX2 ([`supported`]); `first` and `second` hold bead
+/// indices of beads of different rings, and the types are type indices.
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn pair_forces(
+    e: &Eight,
+    first: &[u32],
+    second: &[u32],
+    p0: usize,
+    out: &mut [f64],
+    near: &mut [u8],
+) {
+    assert!(first.len() == second.len() && out.len() == 16 * near.len());
+    assert!(p0 + 8 * near.len() < first.len() + 8);
+    let (rc2, k_r, r_r, r_a) = (
+        _mm256_set1_pd(e.rc2),
+        _mm256_set1_pd(e.repulsion_stiffness),
+        _mm256_set1_pd(e.repulsion_range),
+        _mm256_set1_pd(e.adhesion_range),
+    );
+    let nt = _mm_set1_epi32(e.nt as i32);
+    let types = e.bead_type.as_ptr() as *const i32;
+    for (k, (out, near)) in out.chunks_exact_mut(16).zip(near.iter_mut()).enumerate() {
+        let mut in_range = 0u32;
+        for q in 0..2 {
+            let p = p0 + 8 * k + 4 * q;
+            let m = first_lanes(first.len().saturating_sub(p).min(4));
+            // SAFETY: the masked loads read pairs `p ..` within the slices
+            // (masked lanes are not read); gathered indices are bead and
+            // type indices by the caller's contract; `out` holds 16 values.
+            unsafe {
+                let ii = _mm_maskload_epi32(first.as_ptr().wrapping_add(p) as *const i32, m);
+                let jj = _mm_maskload_epi32(second.as_ptr().wrapping_add(p) as *const i32, m);
+                let (xi, yi) = fetch_xy(e.fetch, e.pos.as_ptr(), m, ii);
+                let (xj, yj) = fetch_xy(e.fetch, e.pos.as_ptr(), m, jj);
+                let (dx, dy) = min_image(
+                    e.domain,
+                    wide(m),
+                    _mm256_sub_pd(xi, xj),
+                    _mm256_sub_pd(yi, yj),
+                );
+                let r2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+                let close = _mm256_and_pd(wide(m), _mm256_cmp_pd::<_CMP_LT_OQ>(r2, rc2));
+                in_range |= bits(close) << (4 * q);
+                let ka = lookup(&e.adhesion, close, || {
+                    let (zero, c) = (_mm_setzero_si128(), narrow(close));
+                    let ti = fetch_u32::<4>(e.fetch, zero, c, ii, types);
+                    let tj = fetch_u32::<4>(e.fetch, zero, c, jj, types);
+                    _mm_add_epi32(_mm_mullo_epi32(ti, nt), tj)
+                });
+                let ra = keep(close, r_a);
+                let (s, r_ok) = contact_law(r2, (k_r, r_r), (ka, ra));
+                let ok = _mm256_and_pd(close, r_ok);
+                store_xy4(
+                    out.as_mut_ptr().add(8 * q),
+                    keep(ok, _mm256_mul_pd(dx, s)),
+                    keep(ok, _mm256_mul_pd(dy, s)),
+                );
+            }
+        }
+        *near = in_range as u8;
+    }
+}
+
+/// `f(lane, force)` for each lane's force `(fx, fy)`: the terms added bead
+/// by bead with their scalar formulas, in their place in the sum.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn per_lane(fx: __m256d, fy: __m256d, f: impl Fn(usize, DVec2) -> DVec2) -> (__m256d, __m256d) {
+    let (mut ax, mut ay) = ([0.0f64; 4], [0.0f64; 4]);
+    // SAFETY: the arrays hold 4 values each.
+    unsafe {
+        _mm256_storeu_pd(ax.as_mut_ptr(), fx);
+        _mm256_storeu_pd(ay.as_mut_ptr(), fy);
+    }
+    for l in 0..4 {
+        let g = f(l, DVec2::new(ax[l], ay[l]));
+        (ax[l], ay[l]) = (g.x, g.y);
+    }
+    // SAFETY: as above.
+    unsafe { (_mm256_loadu_pd(ax.as_ptr()), _mm256_loadu_pd(ay.as_ptr())) }
+}
+
+/// Adds `friction::force(v_i − v_j, t_i, μ)` to `(fcx, fcy)` in the lanes
+/// of `mask` where `μ ≠ 0`.
+///
+/// # Safety
+/// The CPU must have AVX2; every such lane's `j` must be a bead index of
+/// `e.vel`.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn add_friction(
+    e: &Eight,
+    mu: __m256d,
+    mask: __m256d,
+    j: __m128i,
+    (vxi, vyi): (__m256d, __m256d),
+    (tx, ty): (__m256d, __m256d),
+    (fcx, fcy): (&mut __m256d, &mut __m256d),
+) {
+    let rub = _mm256_and_pd(mask, _mm256_cmp_pd::<_CMP_NEQ_UQ>(mu, _mm256_setzero_pd()));
+    if bits(rub) == 0 {
+        return;
+    }
+    // SAFETY: by the caller's contract.
+    let (vxj, vyj) = unsafe { fetch_xy(e.fetch, e.vel.as_ptr(), narrow(rub), j) };
+    let (ux, uy) = (_mm256_sub_pd(vxi, vxj), _mm256_sub_pd(vyi, vyj));
+    let dot = _mm256_add_pd(_mm256_mul_pd(ux, tx), _mm256_mul_pd(uy, ty));
+    let c = _mm256_mul_pd(neg(mu), dot);
+    *fcx = select(rub, *fcx, _mm256_add_pd(*fcx, _mm256_mul_pd(c, tx)));
+    *fcy = select(rub, *fcy, _mm256_add_pd(*fcy, _mm256_mul_pd(c, ty)));
+}
+
+/// The contacts of the beads `i0 .. i0 + 4` summed in row order from the
+/// half list's pair forces, one row of their group's entries at a time
+/// (each lane one bead's `t`-th entry), as `wide::half_contacts` sums them:
+/// the first bead's force, negated for the second, with friction after
+/// each pair in range. Returns the sums and the lanes (as bits) whose rows
+/// hold pairs of their own ring ([`own_ring`] adds those).
+///
+/// # Safety
+/// As [`four`]; `h` is the half list of the rows and its forces of this
+/// step, with `near` padded by three bytes.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn half_contacts(
+    e: &Eight,
+    h: &Half,
+    i0: usize,
+    ti: __m128i,
+    (vxi, vyi): (__m256d, __m256d),
+    (tx, ty): (__m256d, __m256d),
+) -> ((__m256d, __m256d), u32) {
+    assert!(i0.is_multiple_of(4));
+    let group = h.list.group(i0 / 8);
+    let lane0 = i0 % 8;
+    let (first, second) = h.list.pairs();
+    // SAFETY: the loads read four of the group's rows of eight; gathered
+    // pairs, beads and types are in range by the caller's contract.
+    unsafe {
+        let zero = _mm256_setzero_pd();
+        let izero = _mm_setzero_si128();
+        let row_law = _mm_mullo_epi32(ti, _mm_set1_epi32(e.nt as i32));
+        let partner_bit = _mm_set1_epi32(PARTNER as i32);
+        let sign = _mm256_set1_pd(-0.0);
+        let (mut fcx, mut fcy, mut own) = (zero, zero, 0);
+        for row in group.chunks_exact(8) {
+            let en = _mm_loadu_si128(row.as_ptr().add(lane0) as *const __m128i);
+            let invalid = _mm_cmpeq_epi32(en, _mm_set1_epi32(NO_ENTRY as i32));
+            // `SAME_RING` is the sign bit (which `NO_ENTRY` has too).
+            const { assert!(SAME_RING == 1 << 31) };
+            let same = _mm_andnot_si128(invalid, _mm_srai_epi32::<31>(en));
+            own |= bits32(same);
+            let pair = _mm_andnot_si128(_mm_or_si128(invalid, same), _mm_set1_epi32(-1));
+            if bits32(pair) == 0 {
+                continue;
+            }
+            let partner = _mm_and_si128(
+                pair,
+                _mm_cmpeq_epi32(_mm_and_si128(en, partner_bit), partner_bit),
+            );
+            let p = _mm_and_si128(en, _mm_set1_epi32(ENTRY_INDEX as i32));
+            let (cx, cy) = fetch_xy(e.fetch, h.force.as_ptr(), pair, p);
+            let (pair64, flip) = (wide(pair), _mm256_and_pd(wide(partner), sign));
+            fcx = select(pair64, fcx, _mm256_add_pd(fcx, _mm256_xor_pd(cx, flip)));
+            fcy = select(pair64, fcy, _mm256_add_pd(fcy, _mm256_xor_pd(cy, flip)));
+            if e.friction_on {
+                // Pairs in range: bit `p % 8` of byte `p / 8`.
+                let bytes = fetch_u32::<1>(
+                    e.fetch,
+                    izero,
+                    pair,
+                    _mm_srli_epi32::<3>(p),
+                    h.near.as_ptr() as *const i32,
+                );
+                let bit = _mm_srlv_epi32(bytes, _mm_and_si128(p, _mm_set1_epi32(7)));
+                let one = _mm_set1_epi32(1);
+                let close = _mm_and_si128(pair, _mm_cmpeq_epi32(_mm_and_si128(bit, one), one));
+                if bits32(close) == 0 {
+                    continue;
+                }
+                // The partner: the pair's other bead.
+                let j = fetch_u32::<4>(
+                    e.fetch,
+                    izero,
+                    _mm_andnot_si128(partner, close),
+                    p,
+                    second.as_ptr() as *const i32,
+                );
+                let j = fetch_u32::<4>(
+                    e.fetch,
+                    j,
+                    _mm_and_si128(close, partner),
+                    p,
+                    first.as_ptr() as *const i32,
+                );
+                let mu = lookup(&e.friction, wide(close), || {
+                    let types = e.bead_type.as_ptr() as *const i32;
+                    let tj = fetch_u32::<4>(e.fetch, izero, close, j, types);
+                    _mm_add_epi32(row_law, tj)
+                });
+                let (vi, t) = ((vxi, vyi), (tx, ty));
+                add_friction(e, mu, wide(close), j, vi, t, (&mut fcx, &mut fcy));
+            }
+        }
+        ((fcx, fcy), own)
+    }
+}
+
+/// `x` and `y` of the beads `idx` (each bead's `prev` or `next`), where most
+/// are the bead `shift` places along the arrays: one contiguous load, and a
+/// fetch for the lanes at ring ends only.
+///
+/// # Safety
+/// As [`fetch_xy`]; `beads` holds `i0 .. i0 + 4`, all bead indices.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn neighbours_along(
+    how: Fetch,
+    v: &[f64],
+    i0: usize,
+    shift: isize,
+    idx: __m128i,
+    beads: __m128i,
+) -> (__m256d, __m256d) {
+    let all = _mm_set1_epi32(-1);
+    let first = i0 as isize + shift;
+    if first < 0 || (first as usize + 4) * 2 > v.len() {
+        // SAFETY: by the caller's contract.
+        return unsafe { fetch_xy(how, v.as_ptr(), all, idx) };
+    }
+    let along = _mm_add_epi32(beads, _mm_set1_epi32(shift as i32));
+    let odd = _mm_andnot_si128(_mm_cmpeq_epi32(idx, along), all);
+    // SAFETY: beads `first .. first + 4` are in bounds (checked above).
+    unsafe {
+        let (x, y) = load_xy4(v.as_ptr().add(2 * first as usize));
+        if bits32(odd) == 0 {
+            return (x, y);
+        }
+        let (xo, yo) = fetch_xy(how, v.as_ptr(), odd, idx);
+        let odd = wide(odd);
+        (select(odd, x, xo), select(odd, y, yo))
+    }
+}
+
+/// `[first, v0, v1, v2]`: each lane the lane before it, lane 0 `first`.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn shift_in(v: __m256d, first: f64) -> __m256d {
+    _mm256_blend_pd::<1>(
+        _mm256_permute4x64_pd::<0b10_01_00_11>(v),
+        _mm256_set1_pd(first),
+    )
+}
+
+/// Lane 3 of `v`.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn last(v: __m256d) -> f64 {
+    _mm256_cvtsd_f64(_mm256_permute4x64_pd::<3>(v))
+}
+
+/// Forces, contact forces and (with `kick = Some(h)`) kicked velocities of
+/// the beads `i0 .. i0 + 4`, as `[x, y, …]` into `force`, `contact` and
+/// `vel_out` (4 beads = 8 values each), with the contacts from `e.half`:
+/// what `wide::eight` computes for them.
+///
+/// # Safety
+/// The CPU must have AVX2 ([`supported`]); `i0` must be a multiple of 4
+/// and `i0 + 4` not exceed the bead count; `e.half` must be set; the
+/// topology and the rows must be consistent (every index a bead index,
+/// every type a type index, every cell a ring).
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn four(
+    e: &Eight,
+    i0: usize,
+    force: &mut [f64],
+    contact: &mut [f64],
+    kick: Option<(&mut [f64], f64)>,
+    carry: Option<NextBond>,
+) -> NextBond {
+    assert!(force.len() == 8 && contact.len() == 8 && (i0 + 4) * 2 <= e.pos.len());
+    assert!(e.bead_cell.len() >= i0 + 4 && e.prev.len() >= i0 + 4 && e.next.len() >= i0 + 4);
+    assert!(e.bead_type.len() >= i0 + 4 && kick.as_ref().is_none_or(|(v, _)| v.len() == 8));
+    assert!(if kick.is_some() {
+        !e.friction_on
+    } else {
+        e.vel.len() == e.pos.len()
+    });
+    let h = e
+        .half
+        .as_ref()
+        .expect("the four-lane loop sums the half list's pairs");
+    // SAFETY: bounds of the contiguous loads are asserted above; fetched
+    // indices are valid by the caller's contract.
+    unsafe {
+        let zero = _mm256_setzero_pd();
+        let (xi, yi) = load_xy4(e.pos.as_ptr().add(2 * i0));
+        let (vxi, vyi) = load_xy4(match &kick {
+            Some((v, _)) => v.as_ptr(),
+            None => e.vel.as_ptr().add(2 * i0),
+        });
+        let prev = _mm_loadu_si128(e.prev.as_ptr().add(i0) as *const __m128i);
+        let next = _mm_loadu_si128(e.next.as_ptr().add(i0) as *const __m128i);
+        let ti = _mm_loadu_si128(e.bead_type.as_ptr().add(i0) as *const __m128i);
+        let beads = _mm_add_epi32(_mm_set1_epi32(i0 as i32), _mm_setr_epi32(0, 1, 2, 3));
+        let (xp, yp) = neighbours_along(e.fetch, e.pos, i0, -1, prev, beads);
+        let (xn, yn) = neighbours_along(e.fetch, e.pos, i0, 1, next, beads);
+        // Each bead's type's K, l0 and P, lane by lane.
+        let tp = |l: usize| &e.types[e.bead_type[i0 + l] as usize];
+        let per_type = |v: fn(&crate::model::TypeParams) -> f64| {
+            _mm256_setr_pd(v(tp(0)), v(tp(1)), v(tp(2)), v(tp(3)))
+        };
+        let k = per_type(|t| t.stiffness);
+        let l0 = per_type(|t| t.rest_length);
+        let pressure = per_type(|t| t.pressure);
+
+        // Bonds, each computed once (as in `wide::eight`): lane `l` takes
+        // the negation of lane `l − 1`'s bond to its next (lane 0 the bond
+        // carried from bead `i0 − 1`), and only the lanes whose prev is
+        // elsewhere or of another type compute their own.
+        let (dnx, dny) = (_mm256_sub_pd(xn, xi), _mm256_sub_pd(yn, yi));
+        let rn = _mm256_sqrt_pd(_mm256_add_pd(
+            _mm256_mul_pd(dnx, dnx),
+            _mm256_mul_pd(dny, dny),
+        ));
+        let sn = _mm256_div_pd(_mm256_mul_pd(k, _mm256_sub_pd(rn, l0)), rn);
+        let (bnx, bny) = (_mm256_mul_pd(dnx, sn), _mm256_mul_pd(dny, sn));
+        let c = carry.unwrap_or(NextBond {
+            x: 0.0,
+            y: 0.0,
+            r: 0.0,
+            ty: u32::MAX,
+        });
+        let along = _mm_and_si128(
+            _mm_cmpeq_epi32(prev, _mm_sub_epi32(beads, _mm_set1_epi32(1))),
+            _mm_cmpeq_epi32(ti, _mm_alignr_epi8::<12>(ti, _mm_set1_epi32(c.ty as i32))),
+        );
+        let (mut bpx, mut bpy, mut rp) = (
+            neg(shift_in(bnx, c.x)),
+            neg(shift_in(bny, c.y)),
+            shift_in(rn, c.r),
+        );
+        if bits32(along) != 0xf {
+            let own = _mm256_xor_pd(wide(along), _mm256_castsi256_pd(_mm256_set1_epi64x(-1)));
+            let (dpx, dpy) = (_mm256_sub_pd(xp, xi), _mm256_sub_pd(yp, yi));
+            let r = _mm256_sqrt_pd(_mm256_add_pd(
+                _mm256_mul_pd(dpx, dpx),
+                _mm256_mul_pd(dpy, dpy),
+            ));
+            let sp = _mm256_div_pd(_mm256_mul_pd(k, _mm256_sub_pd(r, l0)), r);
+            bpx = select(own, bpx, _mm256_mul_pd(dpx, sp));
+            bpy = select(own, bpy, _mm256_mul_pd(dpy, sp));
+            rp = select(own, rp, r);
+        }
+        let p_ok = _mm256_cmp_pd::<_CMP_NEQ_UQ>(rp, zero);
+        let n_ok = _mm256_cmp_pd::<_CMP_NEQ_UQ>(rn, zero);
+        let mut fx = _mm256_add_pd(keep(p_ok, bpx), keep(n_ok, bnx));
+        let mut fy = _mm256_add_pd(keep(p_ok, bpy), keep(n_ok, bny));
+        let next_bond = NextBond {
+            x: last(bnx),
+            y: last(bny),
+            r: last(rn),
+            ty: e.bead_type[i0 + 3],
+        };
+
+        if e.bond_damping != 0.0 {
+            (fx, fy) = per_lane(fx, fy, |l, f| f + damping_at(e, i0 + l));
+        }
+
+        // Pressure: `0.5 P (s_y, −s_x)` with `s = x_next − x_prev`.
+        let (sx, sy) = (_mm256_sub_pd(xn, xp), _mm256_sub_pd(yn, yp));
+        if e.pressure_on {
+            let hp = _mm256_mul_pd(_mm256_set1_pd(0.5), pressure);
+            fx = _mm256_add_pd(fx, _mm256_mul_pd(hp, sy));
+            fy = _mm256_add_pd(fy, _mm256_mul_pd(hp, neg(sx)));
+        }
+        if e.bending != 0.0 {
+            (fx, fy) = per_lane(fx, fy, |l, f| f + bending_at(e, i0 + l));
+        }
+        // Drag: `−γ v`.
+        let g = _mm256_set1_pd(-e.drag);
+        fx = _mm256_add_pd(fx, _mm256_mul_pd(g, vxi));
+        fy = _mm256_add_pd(fy, _mm256_mul_pd(g, vyi));
+
+        // Friction tangent: `normalize_or_zero(s)`.
+        let (mut tx, mut ty) = (zero, zero);
+        if e.friction_on {
+            let rcp = _mm256_div_pd(
+                _mm256_set1_pd(1.0),
+                _mm256_sqrt_pd(_mm256_add_pd(_mm256_mul_pd(sx, sx), _mm256_mul_pd(sy, sy))),
+            );
+            let finite =
+                _mm256_cmp_pd::<_CMP_LT_OQ>(crate::avx2::abs(rcp), _mm256_set1_pd(f64::INFINITY));
+            let ok = _mm256_and_pd(finite, _mm256_cmp_pd::<_CMP_GT_OQ>(rcp, zero));
+            tx = keep(ok, _mm256_mul_pd(sx, rcp));
+            ty = keep(ok, _mm256_mul_pd(sy, rcp));
+        }
+
+        // Contacts, in row order, from the half list's pair forces.
+        let ((fcx, fcy), own) = half_contacts(e, h, i0, ti, (vxi, vyi), (tx, ty));
+        if own != 0 {
+            (fx, fy) = per_lane(fx, fy, |l, f| {
+                if own & (1 << l) != 0 {
+                    own_ring(e, h, i0 + l, f)
+                } else {
+                    f
+                }
+            });
+        }
+        fx = _mm256_add_pd(fx, fcx);
+        fy = _mm256_add_pd(fy, fcy);
+        if e.walls {
+            (fx, fy) = per_lane(fx, fy, |l, f| f + wall_at(e, i0 + l));
+        }
+        if let Some(n) = &e.noise {
+            (fx, fy) = per_lane(fx, fy, |l, f| f + noise_at(e, n, i0 + l));
+        }
+
+        store_xy4(force.as_mut_ptr(), fx, fy);
+        store_xy4(contact.as_mut_ptr(), fcx, fcy);
+        if let Some((v, h)) = kick {
+            let h = _mm256_set1_pd(h);
+            store_xy4(
+                v.as_mut_ptr(),
+                _mm256_add_pd(vxi, _mm256_mul_pd(fx, h)),
+                _mm256_add_pd(vyi, _mm256_mul_pd(fy, h)),
+            );
+        }
+        next_bond
+    }
+}
