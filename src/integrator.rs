@@ -106,8 +106,9 @@ const CHUNK: usize = 1024;
 /// [`kick_drift`] on one chunk: the largest squared displacement, whether
 /// every one was finite, and whether a bead moved farther than
 /// `sqrt(limit2)` from `reference` (not checked when `reference` is empty).
-/// Eight beads at a time with AVX-512 where the CPU has it (the same IEEE
-/// operations per component, so the same bits).
+/// Eight beads at a time with AVX-512 where the CPU has it, else two to a
+/// register with AVX2 (the same IEEE operations per component, so the same
+/// bits).
 fn kick_drift_chunk(
     x: &mut [DVec2],
     v: &mut [DVec2],
@@ -124,6 +125,10 @@ fn kick_drift_chunk(
         // SAFETY: the CPU has AVX-512F (checked just above).
         (max_d2, finite, moved) = unsafe { wide::kick_drift(x, v, f, reference, h, dt, limit2) };
         start = x.len() / 8 * 8;
+    } else if crate::avx2::available() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        (max_d2, finite, moved) = unsafe { four::kick_drift(x, v, f, reference, h, dt, limit2) };
+        start = x.len() / 2 * 2;
     }
     let check = !reference.is_empty();
     for k in start..x.len() {
@@ -200,6 +205,78 @@ mod wide {
             }
         }
         (_mm512_reduce_max_pd(max_d2), finite == 0xff, moved != 0)
+    }
+}
+
+/// [`kick_drift_chunk`] on the whole pairs of beads, with AVX2: two beads
+/// to a register, two registers an iteration where they are there.
+#[cfg(target_arch = "x86_64")]
+mod four {
+    use glam::DVec2;
+    use std::arch::x86_64::*;
+
+    /// Per bead, `x² + y²` in both of its lanes (as `DVec2::length_squared`).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn pair_sums(a: __m256d) -> __m256d {
+        _mm256_add_pd(a, _mm256_permute_pd::<0b0101>(a))
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn kick_drift(
+        x: &mut [DVec2],
+        v: &mut [DVec2],
+        f: &[DVec2],
+        reference: &[DVec2],
+        h: f64,
+        dt: f64,
+        limit2: f64,
+    ) -> (f64, bool, bool) {
+        let n = x.len() / 2 * 2;
+        assert!(v.len() >= n && f.len() >= n && (reference.is_empty() || reference.len() >= n));
+        let check = !reference.is_empty();
+        let (hv, dtv, lim) = (
+            _mm256_set1_pd(h),
+            _mm256_set1_pd(dt),
+            _mm256_set1_pd(limit2),
+        );
+        let inf = _mm256_set1_pd(f64::INFINITY);
+        let all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+        let (mut max_d2, mut finite, mut moved) = (_mm256_setzero_pd(), all, _mm256_setzero_pd());
+        // SAFETY: `DVec2` is `repr(C)` of two `f64`; beads `k .. k + 2` are
+        // `f64` `2k .. 2k + 4`, in bounds as `k + 2 <= n` (asserted above).
+        unsafe {
+            let (xp, vp) = (x.as_mut_ptr() as *mut f64, v.as_mut_ptr() as *mut f64);
+            let (fp, rp) = (f.as_ptr() as *const f64, reference.as_ptr() as *const f64);
+            for k in (0..2 * n).step_by(4) {
+                let vk = _mm256_add_pd(
+                    _mm256_loadu_pd(vp.add(k)),
+                    _mm256_mul_pd(_mm256_loadu_pd(fp.add(k)), hv),
+                );
+                _mm256_storeu_pd(vp.add(k), vk);
+                let d = _mm256_mul_pd(vk, dtv);
+                let xk = _mm256_add_pd(_mm256_loadu_pd(xp.add(k)), d);
+                _mm256_storeu_pd(xp.add(k), xk);
+                let d2 = pair_sums(_mm256_mul_pd(d, d));
+                let abs = _mm256_andnot_pd(_mm256_set1_pd(-0.0), d2);
+                finite = _mm256_and_pd(finite, _mm256_cmp_pd::<_CMP_LT_OQ>(abs, inf));
+                max_d2 = _mm256_max_pd(max_d2, d2);
+                if check {
+                    let e = _mm256_sub_pd(xk, _mm256_loadu_pd(rp.add(k)));
+                    let far = _mm256_cmp_pd::<_CMP_GT_OQ>(pair_sums(_mm256_mul_pd(e, e)), lim);
+                    moved = _mm256_or_pd(moved, far);
+                }
+            }
+            let mut m = [0.0f64; 4];
+            _mm256_storeu_pd(m.as_mut_ptr(), max_d2);
+            (
+                m.iter().fold(0.0f64, |a, &b| a.max(b)),
+                _mm256_movemask_pd(finite) == 0xf,
+                _mm256_movemask_pd(moved) != 0,
+            )
+        }
     }
 }
 
