@@ -396,10 +396,17 @@ pub(super) unsafe fn four(
         let beads = _mm_add_epi32(_mm_set1_epi32(i0 as i32), _mm_setr_epi32(0, 1, 2, 3));
         let (xp, yp) = neighbours_along(e.fetch, e.pos, i0, -1, prev, beads);
         let (xn, yn) = neighbours_along(e.fetch, e.pos, i0, 1, next, beads);
-        // Each bead's type's K, l0 and P, lane by lane.
+        // Each bead's type's K, l0 and P: the first bead's, broadcast, where
+        // the four share its type (nearly always: a ring is of one type),
+        // else lane by lane.
+        let t0 = e.bead_type[i0];
         let tp = |l: usize| &e.types[e.bead_type[i0 + l] as usize];
         let per_type = |v: fn(&crate::model::TypeParams) -> f64| {
-            _mm256_setr_pd(v(tp(0)), v(tp(1)), v(tp(2)), v(tp(3)))
+            if bits32(_mm_cmpeq_epi32(ti, _mm_set1_epi32(t0 as i32))) == 0xf {
+                _mm256_set1_pd(v(&e.types[t0 as usize]))
+            } else {
+                _mm256_setr_pd(v(tp(0)), v(tp(1)), v(tp(2)), v(tp(3)))
+            }
         };
         let k = per_type(|t| t.stiffness);
         let l0 = per_type(|t| t.rest_length);
