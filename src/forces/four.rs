@@ -234,7 +234,10 @@ unsafe fn half_contacts(
         let partner_bit = _mm_set1_epi32(PARTNER as i32);
         let sign = _mm256_set1_pd(-0.0);
         let (mut fcx, mut fcy, mut own) = (zero, zero, 0);
-        for row in group.chunks_exact(8) {
+        // The group's rows of eight up to the four beads' longest row (the
+        // rest hold no entry of theirs).
+        let rows = e.count[i0..i0 + 4].iter().copied().max().unwrap_or(0) as usize;
+        for row in group.chunks_exact(8).take(rows) {
             let en = _mm_loadu_si128(row.as_ptr().add(lane0) as *const __m128i);
             let invalid = _mm_cmpeq_epi32(en, _mm_set1_epi32(NO_ENTRY as i32));
             // `SAME_RING` is the sign bit (which `NO_ENTRY` has too).
@@ -242,9 +245,6 @@ unsafe fn half_contacts(
             let same = _mm_andnot_si128(invalid, _mm_srai_epi32::<31>(en));
             own |= bits32(same);
             let pair = _mm_andnot_si128(_mm_or_si128(invalid, same), _mm_set1_epi32(-1));
-            if bits32(pair) == 0 {
-                continue;
-            }
             let partner = _mm_and_si128(
                 pair,
                 _mm_cmpeq_epi32(_mm_and_si128(en, partner_bit), partner_bit),
@@ -371,7 +371,8 @@ pub(super) unsafe fn four(
 ) -> NextBond {
     assert!(force.len() == 8 && contact.len() == 8 && (i0 + 4) * 2 <= e.pos.len());
     assert!(e.bead_cell.len() >= i0 + 4 && e.prev.len() >= i0 + 4 && e.next.len() >= i0 + 4);
-    assert!(e.bead_type.len() >= i0 + 4 && kick.as_ref().is_none_or(|(v, _)| v.len() == 8));
+    assert!(e.bead_type.len() >= i0 + 4 && e.count.len() >= i0 + 4);
+    assert!(kick.as_ref().is_none_or(|(v, _)| v.len() == 8));
     assert!(if kick.is_some() {
         !e.friction_on
     } else {
