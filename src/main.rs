@@ -83,12 +83,13 @@ enum Command {
         /// start, and the static step at its final size.
         #[arg(long)]
         growing: bool,
-        /// Keep to the bead-by-bead force loop (same bits as the eight-lane
-        /// AVX-512 loop, which is used by default where the CPU has it).
+        /// Keep to the bead-by-bead force loop (same bits as the lane loops,
+        /// eight lanes with AVX-512 or four with AVX2, one of which is used by
+        /// default where the CPU has it).
         #[arg(long)]
         scalar: bool,
-        /// How the eight-lane loop fetches scattered values: `gathers` (the
-        /// CPU's gather instructions), `loads` (eight plain loads) or
+        /// How the lane loops fetch scattered values: `gathers` (the CPU's
+        /// gather instructions), `loads` (one plain load per lane) or
         /// `fastest` (timed once at start; also set by CEDEM_FETCH). The
         /// same bits every way.
         #[arg(long, default_value = "fastest", value_parser = ["fastest", "gathers", "loads"])]
