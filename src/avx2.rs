@@ -7,7 +7,7 @@
 //!
 //! Masks are registers whose lanes are all ones (set) or all zeros: four
 //! 64-bit lanes (`__m256d`) beside the doubles, four 32-bit lanes
-//! (`__m128i`) beside the indices; [`wide`] and [`narrow`] convert.
+//! (`__m128i`) beside the indices; `wide` and `narrow` convert.
 
 use crate::forces::Fetch;
 use crate::model::Domain;

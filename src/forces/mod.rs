@@ -131,7 +131,7 @@ impl Fetch {
     }
 
     /// The faster of the two on this machine, measured once per process
-    /// ([`crate::avx512::probe`], or [`crate::avx2::probe`] where the CPU
+    /// ([`crate::avx512::probe`], or `crate::avx2::probe` where the CPU
     /// has AVX2 only); `CEDEM_FETCH=gathers` or `CEDEM_FETCH=loads` sets it.
     pub fn fastest() -> Fetch {
         static CHOICE: std::sync::OnceLock<Fetch> = std::sync::OnceLock::new();
