@@ -401,9 +401,10 @@ pub(super) unsafe fn four(
         // the four share its type (nearly always: a ring is of one type),
         // else lane by lane.
         let t0 = e.bead_type[i0];
+        let one_type = bits32(_mm_cmpeq_epi32(ti, _mm_set1_epi32(t0 as i32))) == 0xf;
         let tp = |l: usize| &e.types[e.bead_type[i0 + l] as usize];
         let per_type = |v: fn(&crate::model::TypeParams) -> f64| {
-            if bits32(_mm_cmpeq_epi32(ti, _mm_set1_epi32(t0 as i32))) == 0xf {
+            if one_type {
                 _mm256_set1_pd(v(&e.types[t0 as usize]))
             } else {
                 _mm256_setr_pd(v(tp(0)), v(tp(1)), v(tp(2)), v(tp(3)))

@@ -471,30 +471,10 @@ fn kernel(
                 .enumerate()
                 .for_each(|(c, (f_out, c_out))| {
                     let i0 = c * CHUNK;
-                    let mut k = 0;
                     #[cfg(target_arch = "x86_64")]
-                    let mut carry = None;
-                    #[cfg(target_arch = "x86_64")]
-                    while wide_ok && k + 8 <= f_out.len() {
-                        let (f8, c8) = (&mut f_out[k..k + 8], &mut c_out[k..k + 8]);
-                        // SAFETY: `wide::supported` checked the CPU; the
-                        // tissue's topology and the list are consistent.
-                        carry = Some(unsafe {
-                            wide::eight(&e, i0 + k, flat_mut(f8), flat_mut(c8), None, carry)
-                        });
-                        k += 8;
-                    }
-                    #[cfg(target_arch = "x86_64")]
-                    while four_ok && k + 4 <= f_out.len() {
-                        let (f4, c4) = (&mut f_out[k..k + 4], &mut c_out[k..k + 4]);
-                        // SAFETY: `four::supported` checked the CPU; the
-                        // tissue's topology and the list are consistent,
-                        // `i0 + k` is a multiple of 4 and the half list set.
-                        carry = Some(unsafe {
-                            four::four(&e, i0 + k, flat_mut(f4), flat_mut(c4), None, carry)
-                        });
-                        k += 4;
-                    }
+                    let k = lane_chunk(&e, how, i0, f_out, c_out, None);
+                    #[cfg(not(target_arch = "x86_64"))]
+                    let k = 0;
                     for k in k..f_out.len() {
                         let i = i0 + k;
                         (f_out[k], c_out[k]) = bead(i, vel[i], Some(vel));
@@ -512,49 +492,10 @@ fn kernel(
                 .enumerate()
                 .for_each(|(c, ((f_out, c_out), v_out))| {
                     let i0 = c * CHUNK;
-                    let mut k = 0;
                     #[cfg(target_arch = "x86_64")]
-                    let mut carry = None;
-                    #[cfg(target_arch = "x86_64")]
-                    while wide_ok && k + 8 <= f_out.len() {
-                        let (f8, c8, v8) = (
-                            &mut f_out[k..k + 8],
-                            &mut c_out[k..k + 8],
-                            &mut v_out[k..k + 8],
-                        );
-                        // SAFETY: as above.
-                        carry = Some(unsafe {
-                            wide::eight(
-                                &e,
-                                i0 + k,
-                                flat_mut(f8),
-                                flat_mut(c8),
-                                Some((flat_mut(v8), h)),
-                                carry,
-                            )
-                        });
-                        k += 8;
-                    }
-                    #[cfg(target_arch = "x86_64")]
-                    while four_ok && k + 4 <= f_out.len() {
-                        let (f4, c4, v4) = (
-                            &mut f_out[k..k + 4],
-                            &mut c_out[k..k + 4],
-                            &mut v_out[k..k + 4],
-                        );
-                        // SAFETY: as above.
-                        carry = Some(unsafe {
-                            four::four(
-                                &e,
-                                i0 + k,
-                                flat_mut(f4),
-                                flat_mut(c4),
-                                Some((flat_mut(v4), h)),
-                                carry,
-                            )
-                        });
-                        k += 4;
-                    }
+                    let k = lane_chunk(&e, how, i0, f_out, c_out, Some((&mut *v_out, h)));
+                    #[cfg(not(target_arch = "x86_64"))]
+                    let k = 0;
                     for k in k..f_out.len() {
                         let (f, fc) = bead(i0 + k, v_out[k], None);
                         (f_out[k], c_out[k]) = (f, fc);
@@ -565,7 +506,51 @@ fn kernel(
     }
 }
 
-/// Beads per parallel work item.
+/// The lane loop `how` over the chunk of beads from `i0` (`f_out`, `c_out`
+/// and, with the fused kick, `kick`'s velocities and `h`), eight or four
+/// beads at a time, each call carrying its last bond to the next; returns
+/// the beads it took (the rest of the chunk goes bead by bead: none for
+/// [`ForceLoop::Bead`]).
+#[cfg(target_arch = "x86_64")]
+fn lane_chunk(
+    e: &wide::Eight,
+    how: ForceLoop,
+    i0: usize,
+    f_out: &mut [DVec2],
+    c_out: &mut [DVec2],
+    mut kick: Option<(&mut [DVec2], f64)>,
+) -> usize {
+    let width = match how {
+        ForceLoop::Eight => 8,
+        ForceLoop::Four => 4,
+        ForceLoop::Bead => return 0,
+    };
+    let (mut k, mut carry) = (0, None);
+    while k + width <= f_out.len() {
+        let beads = k..k + width;
+        let (f, c) = (
+            flat_mut(&mut f_out[beads.clone()]),
+            flat_mut(&mut c_out[beads.clone()]),
+        );
+        let v = kick
+            .as_mut()
+            .map(|(v, h)| (flat_mut(&mut v[beads.clone()]), *h));
+        // SAFETY: `force_loop` checked the CPU (`wide::supported`,
+        // `four::supported`) and, for four lanes, that the half list is
+        // set; the tissue's topology and the list are consistent; chunks
+        // start at multiples of 8, so `i0 + k` is a multiple of the width.
+        carry = Some(unsafe {
+            match how {
+                ForceLoop::Eight => wide::eight(e, i0 + k, f, c, v, carry),
+                _ => four::four(e, i0 + k, f, c, v, carry),
+            }
+        });
+        k += width;
+    }
+    k
+}
+
+/// Beads per parallel work item (a multiple of 8, for the lane loops).
 const CHUNK: usize = 512;
 
 /// Blocks of eight pairs per parallel work item of the pair forces.
