@@ -20,7 +20,8 @@
 # round's two JSON lines are appended to $work/paired.jsonl.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-variant=$1; base=$2; shift 2
+# BASE and a commit PATCH resolve here, not in the worktrees (where HEAD is their own).
+variant=$1; base=$(git rev-parse --verify "$2^{commit}"); shift 2
 patch=""; commit=$base
 if [ "$variant" = - ]; then :
 elif [ -f "$variant" ]; then patch=$(realpath "$variant")

@@ -237,6 +237,32 @@ unsafe fn half_contacts(
         // The group's rows of eight up to the four beads' longest row (the
         // rest hold no entry of theirs).
         let rows = e.count[i0..i0 + 4].iter().copied().max().unwrap_or(0) as usize;
+        if !e.friction_on {
+            // Without friction a row step only adds its pair forces: each
+            // lane without a pair (a same-ring entry, or none) reads the
+            // slot of no force, and adds `±0`, which leaves the sum as it
+            // is (the sum starts at `+0` and so is never `−0`). The
+            // `PARTNER` bit (bit 30) shifted to bit 63 is the sign flip.
+            let (all, no_force) = (_mm_set1_epi32(-1), _mm_set1_epi32(h.no_force() as i32));
+            let index = _mm_set1_epi32(ENTRY_INDEX as i32);
+            const { assert!(PARTNER == 1 << 30) };
+            for row in group.chunks_exact(8).take(rows) {
+                let en = _mm_loadu_si128(row.as_ptr().add(lane0) as *const __m128i);
+                // `SAME_RING` and `NO_ENTRY` have the sign bit; pairs not.
+                let pair = _mm_cmpgt_epi32(en, all);
+                let invalid = _mm_cmpeq_epi32(en, all);
+                own |= bits32(_mm_andnot_si128(invalid, en));
+                let p = _mm_blendv_epi8(no_force, _mm_and_si128(en, index), pair);
+                let (cx, cy) = fetch_xy(e.fetch, h.force.as_ptr(), all, p);
+                let flip = _mm256_castsi256_pd(_mm256_and_si256(
+                    _mm256_slli_epi64::<33>(_mm256_cvtepu32_epi64(en)),
+                    _mm256_castpd_si256(sign),
+                ));
+                fcx = _mm256_add_pd(fcx, _mm256_xor_pd(cx, flip));
+                fcy = _mm256_add_pd(fcy, _mm256_xor_pd(cy, flip));
+            }
+            return ((fcx, fcy), own);
+        }
         for row in group.chunks_exact(8).take(rows) {
             let en = _mm_loadu_si128(row.as_ptr().add(lane0) as *const __m128i);
             let invalid = _mm_cmpeq_epi32(en, _mm_set1_epi32(NO_ENTRY as i32));
@@ -360,6 +386,7 @@ fn last(v: __m256d) -> f64 {
 /// and `i0 + 4` not exceed the bead count; `e.half` must be set; the
 /// topology and the rows must be consistent (every index a bead index,
 /// every type a type index, every cell a ring).
+#[inline]
 #[target_feature(enable = "avx2")]
 pub(super) unsafe fn four(
     e: &Eight,
@@ -528,4 +555,33 @@ pub(super) unsafe fn four(
         }
         next_bond
     }
+}
+
+/// [`four`] over the beads `i0 ..` of `force` (and `contact`, and `kick`'s
+/// velocities), four at a time, each call carrying its last bond to the
+/// next; returns the beads it took (a multiple of 4: the rest go bead by
+/// bead). One loop here rather than a call per four beads, so that what
+/// the calls share (the model's fields, the terms' switches) is loaded once.
+///
+/// # Safety
+/// As [`four`], for every four beads taken.
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn chunk(
+    e: &Eight,
+    i0: usize,
+    force: &mut [f64],
+    contact: &mut [f64],
+    mut kick: Option<(&mut [f64], f64)>,
+) -> usize {
+    assert!(
+        force.len() == contact.len() && kick.as_ref().is_none_or(|(v, _)| v.len() == force.len())
+    );
+    let (mut k, mut carry) = (0, None);
+    for (f, c) in force.chunks_exact_mut(8).zip(contact.chunks_exact_mut(8)) {
+        let v = kick.as_mut().map(|(v, h)| (&mut v[2 * k..2 * k + 8], *h));
+        // SAFETY: by the caller's contract.
+        carry = Some(unsafe { four(e, i0 + k, f, c, v, carry) });
+        k += 4;
+    }
+    k
 }

@@ -422,14 +422,16 @@ fn kernel(
     if let Some(h) = half {
         let (first, second) = h.pairs();
         let blocks = first.len().div_ceil(8);
-        pairs.force.resize((16 * blocks).max(16), 0.0);
+        // The blocks, then a slot of no force (`wide::Half::no_force`).
+        pairs.force.resize(16 * blocks.max(1) + 2, 0.0);
+        let n = pairs.force.len();
+        pairs.force[n - 2..].fill(0.0);
         // Three bytes of padding: the loop reads the bits by 32-bit gathers
         // (and masked lanes of its plain loads read pair 0, so the force
         // and the bytes hold it even when there is none).
         pairs.near.resize((blocks + 3).max(4), 0);
         let e = base();
-        pairs
-            .force
+        pairs.force[..16 * blocks]
             .par_chunks_mut(16 * PAIR_BLOCKS)
             .zip(pairs.near[..blocks].par_chunks_mut(PAIR_BLOCKS))
             .enumerate()
@@ -520,34 +522,34 @@ fn lane_chunk(
     c_out: &mut [DVec2],
     mut kick: Option<(&mut [DVec2], f64)>,
 ) -> usize {
-    let width = match how {
-        ForceLoop::Eight => 8,
-        ForceLoop::Four => 4,
-        ForceLoop::Bead => return 0,
-    };
-    let (mut k, mut carry) = (0, None);
-    while k + width <= f_out.len() {
-        let beads = k..k + width;
-        let (f, c) = (
-            flat_mut(&mut f_out[beads.clone()]),
-            flat_mut(&mut c_out[beads.clone()]),
-        );
-        let v = kick
-            .as_mut()
-            .map(|(v, h)| (flat_mut(&mut v[beads.clone()]), *h));
-        // SAFETY: `force_loop` checked the CPU (`wide::supported`,
-        // `four::supported`) and, for four lanes, that the half list is
-        // set; the tissue's topology and the list are consistent; chunks
-        // start at multiples of 8, so `i0 + k` is a multiple of the width.
-        carry = Some(unsafe {
-            match how {
-                ForceLoop::Eight => wide::eight(e, i0 + k, f, c, v, carry),
-                _ => four::four(e, i0 + k, f, c, v, carry),
+    // SAFETY (both lane loops): `force_loop` checked the CPU
+    // (`wide::supported`, `four::supported`) and, for four lanes, that the
+    // half list is set; the tissue's topology and the list are consistent;
+    // chunks start at multiples of 8, so each call's first bead is a
+    // multiple of its width.
+    match how {
+        ForceLoop::Bead => 0,
+        ForceLoop::Four => unsafe {
+            let v = kick.map(|(v, h)| (flat_mut(v), h));
+            four::chunk(e, i0, flat_mut(f_out), flat_mut(c_out), v)
+        },
+        ForceLoop::Eight => {
+            let (mut k, mut carry) = (0, None);
+            while k + 8 <= f_out.len() {
+                let beads = k..k + 8;
+                let (f, c) = (
+                    flat_mut(&mut f_out[beads.clone()]),
+                    flat_mut(&mut c_out[beads.clone()]),
+                );
+                let v = kick
+                    .as_mut()
+                    .map(|(v, h)| (flat_mut(&mut v[beads.clone()]), *h));
+                carry = Some(unsafe { wide::eight(e, i0 + k, f, c, v, carry) });
+                k += 8;
             }
-        });
-        k += width;
+            k
+        }
     }
-    k
 }
 
 /// Beads per parallel work item (a multiple of 8, for the lane loops).

@@ -85,11 +85,20 @@ pub(super) struct Eight<'a> {
 /// The half list and its pairs' contact forces of this step.
 pub(super) struct Half<'a> {
     pub list: &'a HalfList,
-    /// Pair `p`'s force on its first bead, `[x, y]` at `2p`.
+    /// Pair `p`'s force on its first bead, `[x, y]` at `2p`; the last two
+    /// values are zero, a pair slot of no force ([`Half::no_force`]).
     pub force: &'a [f64],
     /// Whether pair `p` is within the contact range: bit `p % 8` of byte
     /// `p / 8`.
     pub near: &'a [u8],
+}
+
+impl Half<'_> {
+    /// The index of the pair slot that holds no force (the last), for
+    /// lanes without a pair to fetch from.
+    pub fn no_force(&self) -> usize {
+        self.force.len() / 2 - 1
+    }
 }
 
 /// The noise's key and amplitude.
