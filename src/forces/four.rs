@@ -82,6 +82,58 @@ fn contact_law(
     (s, _mm256_cmp_pd::<_CMP_NEQ_UQ>(r, zero))
 }
 
+/// Four pairs of [`pair_forces`] from `$p`, the lanes of the mask `$m`:
+/// their forces into `$out` (8 values), and which are in range, as bits. A
+/// macro rather than a function so that it is inlined in both of
+/// [`pair_forces`]'s loops (with `$m` all-ones, its masking folds away).
+///
+/// # Safety
+/// To be expanded in an unsafe block of [`pair_forces`]: the lanes of `$m`
+/// must be pairs of the slices, and `$out .. $out + 8` writable.
+macro_rules! four_pairs {
+    ($e:expr, $law:expr, $first:expr, $second:expr, $p:expr, $m:expr, $out:expr) => {{
+        let (e, (nt, rc2, repulsion, r_a), first, second, p, m, out): (
+            &Eight,
+            (__m128i, __m256d, (__m256d, __m256d), __m256d),
+            &[u32],
+            &[u32],
+            usize,
+            __m128i,
+            *mut f64,
+        ) = ($e, $law, $first, $second, $p, $m, $out);
+    let types = e.bead_type.as_ptr() as *const i32;
+    {
+        let ii = _mm_maskload_epi32(first.as_ptr().wrapping_add(p) as *const i32, m);
+        let jj = _mm_maskload_epi32(second.as_ptr().wrapping_add(p) as *const i32, m);
+        let (xi, yi) = fetch_xy(e.fetch, e.pos.as_ptr(), m, ii);
+        let (xj, yj) = fetch_xy(e.fetch, e.pos.as_ptr(), m, jj);
+        let (dx, dy) = min_image(
+            e.domain,
+            wide(m),
+            _mm256_sub_pd(xi, xj),
+            _mm256_sub_pd(yi, yj),
+        );
+        let r2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+        let close = _mm256_and_pd(wide(m), _mm256_cmp_pd::<_CMP_LT_OQ>(r2, rc2));
+        let ka = lookup(&e.adhesion, close, || {
+            let (zero, c) = (_mm_setzero_si128(), narrow(close));
+            let ti = fetch_u32::<4>(e.fetch, zero, c, ii, types);
+            let tj = fetch_u32::<4>(e.fetch, zero, c, jj, types);
+            _mm_add_epi32(_mm_mullo_epi32(ti, nt), tj)
+        });
+        let ra = keep(close, r_a);
+        let (s, r_ok) = contact_law(r2, repulsion, (ka, ra));
+        let ok = _mm256_and_pd(close, r_ok);
+        store_xy4(
+            out,
+            keep(ok, _mm256_mul_pd(dx, s)),
+            keep(ok, _mm256_mul_pd(dy, s)),
+        );
+        bits(close)
+    }
+    }};
+}
+
 /// The contact forces of the half list's pairs from `p0`, eight at a time
 /// in two registers of four (`near.len()` blocks of eight, the last one
 /// short at the end of the list), on their first beads, as `[x, y, …]`
@@ -108,47 +160,27 @@ pub(super) unsafe fn pair_forces(
         _mm256_set1_pd(e.repulsion_range),
         _mm256_set1_pd(e.adhesion_range),
     );
-    let nt = _mm_set1_epi32(e.nt as i32);
-    let types = e.bead_type.as_ptr() as *const i32;
-    for (k, (out, near)) in out.chunks_exact_mut(16).zip(near.iter_mut()).enumerate() {
-        let mut in_range = 0u32;
-        for q in 0..2 {
-            let p = p0 + 8 * k + 4 * q;
-            let m = first_lanes(first.len().saturating_sub(p).min(4));
-            // SAFETY: the masked loads read pairs `p ..` within the slices
-            // (masked lanes are not read); gathered indices are bead and
-            // type indices by the caller's contract; `out` holds 16 values.
-            unsafe {
-                let ii = _mm_maskload_epi32(first.as_ptr().wrapping_add(p) as *const i32, m);
-                let jj = _mm_maskload_epi32(second.as_ptr().wrapping_add(p) as *const i32, m);
-                let (xi, yi) = fetch_xy(e.fetch, e.pos.as_ptr(), m, ii);
-                let (xj, yj) = fetch_xy(e.fetch, e.pos.as_ptr(), m, jj);
-                let (dx, dy) = min_image(
-                    e.domain,
-                    wide(m),
-                    _mm256_sub_pd(xi, xj),
-                    _mm256_sub_pd(yi, yj),
-                );
-                let r2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
-                let close = _mm256_and_pd(wide(m), _mm256_cmp_pd::<_CMP_LT_OQ>(r2, rc2));
-                in_range |= bits(close) << (4 * q);
-                let ka = lookup(&e.adhesion, close, || {
-                    let (zero, c) = (_mm_setzero_si128(), narrow(close));
-                    let ti = fetch_u32::<4>(e.fetch, zero, c, ii, types);
-                    let tj = fetch_u32::<4>(e.fetch, zero, c, jj, types);
-                    _mm_add_epi32(_mm_mullo_epi32(ti, nt), tj)
-                });
-                let ra = keep(close, r_a);
-                let (s, r_ok) = contact_law(r2, (k_r, r_r), (ka, ra));
-                let ok = _mm256_and_pd(close, r_ok);
-                store_xy4(
-                    out.as_mut_ptr().add(8 * q),
-                    keep(ok, _mm256_mul_pd(dx, s)),
-                    keep(ok, _mm256_mul_pd(dy, s)),
-                );
+    let law = (_mm_set1_epi32(e.nt as i32), rc2, (k_r, r_r), r_a);
+    // Blocks whose eight pairs are all in the list take the loop without
+    // masks (all-ones masks fold away); the last, short one masks its lanes.
+    let full = ((first.len() - p0.min(first.len())) / 8).min(near.len());
+    let blocks = out.chunks_exact_mut(16).zip(near.iter_mut()).enumerate();
+    for (k, (out, near)) in blocks {
+        let (p, o) = (p0 + 8 * k, out.as_mut_ptr());
+        // SAFETY: `out` holds the block's 16 values; the pairs `p .. p + 8`
+        // are in the slices for full blocks, and the masks cover the rest.
+        let bits = unsafe {
+            if k < full {
+                let all = _mm_set1_epi32(-1);
+                four_pairs!(e, law, first, second, p, all, o)
+                    | four_pairs!(e, law, first, second, p + 4, all, o.add(8)) << 4
+            } else {
+                let m = |p: usize| first_lanes(first.len().saturating_sub(p).min(4));
+                four_pairs!(e, law, first, second, p, m(p), o)
+                    | four_pairs!(e, law, first, second, p + 4, m(p + 4), o.add(8)) << 4
             }
-        }
-        *near = in_range as u8;
+        };
+        *near = bits as u8;
     }
 }
 
