@@ -408,48 +408,30 @@ fn last(v: __m256d) -> f64 {
     _mm256_cvtsd_f64(_mm256_permute4x64_pd::<3>(v))
 }
 
-/// Forces, contact forces and (with `kick = Some(h)`) kicked velocities of
-/// the beads `i0 .. i0 + 4`, as `[x, y, …]` into `force`, `contact` and
-/// `vel_out` (4 beads = 8 values each), with the contacts from `e.half`:
-/// what `wide::eight` computes for them.
+/// The terms of the beads `i0 .. i0 + 4` that no other ring's bead enters,
+/// in the term files' order: bonds (each computed once: lane `l` takes the
+/// negation of lane `l − 1`'s bond to its next, lane 0 the one `carry`
+/// brings), bond damping, pressure, bending and drag, for the velocities
+/// `(vxi, vyi)`. Returns their sum, `s = x_next − x_prev` (friction's
+/// tangent) and the bond to carry to the next four beads.
 ///
 /// # Safety
-/// The CPU must have AVX2 ([`supported`]); `i0` must be a multiple of 4
-/// and `i0 + 4` not exceed the bead count; `e.half` must be set; the
-/// topology and the rows must be consistent (every index a bead index,
-/// every type a type index, every cell a ring).
+/// As [`four`].
 #[inline]
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn four(
+unsafe fn own_terms(
     e: &Eight,
     i0: usize,
-    force: &mut [f64],
-    contact: &mut [f64],
-    kick: Option<(&mut [f64], f64)>,
+    (vxi, vyi): (__m256d, __m256d),
     carry: Option<NextBond>,
-) -> NextBond {
-    assert!(force.len() == 8 && contact.len() == 8 && (i0 + 4) * 2 <= e.pos.len());
-    assert!(e.bead_cell.len() >= i0 + 4 && e.prev.len() >= i0 + 4 && e.next.len() >= i0 + 4);
-    assert!(e.bead_type.len() >= i0 + 4 && e.count.len() >= i0 + 4);
-    assert!(kick.as_ref().is_none_or(|(v, _)| v.len() == 8));
-    assert!(if kick.is_some() {
-        !e.friction_on
-    } else {
-        e.vel.len() == e.pos.len()
-    });
-    let h = e
-        .half
-        .as_ref()
-        .expect("the four-lane loop sums the half list's pairs");
+) -> ((__m256d, __m256d), (__m256d, __m256d), NextBond) {
+    assert!((i0 + 4) * 2 <= e.pos.len() && e.prev.len() >= i0 + 4 && e.next.len() >= i0 + 4);
+    assert!(e.bead_type.len() >= i0 + 4);
     // SAFETY: bounds of the contiguous loads are asserted above; fetched
     // indices are valid by the caller's contract.
     unsafe {
         let zero = _mm256_setzero_pd();
         let (xi, yi) = load_xy4(e.pos.as_ptr().add(2 * i0));
-        let (vxi, vyi) = load_xy4(match &kick {
-            Some((v, _)) => v.as_ptr(),
-            None => e.vel.as_ptr().add(2 * i0),
-        });
         let prev = _mm_loadu_si128(e.prev.as_ptr().add(i0) as *const __m128i);
         let next = _mm_loadu_si128(e.next.as_ptr().add(i0) as *const __m128i);
         let ti = _mm_loadu_si128(e.bead_type.as_ptr().add(i0) as *const __m128i);
@@ -473,10 +455,8 @@ pub(super) unsafe fn four(
         let l0 = per_type(|t| t.rest_length);
         let pressure = per_type(|t| t.pressure);
 
-        // Bonds, each computed once (as in `wide::eight`): lane `l` takes
-        // the negation of lane `l − 1`'s bond to its next (lane 0 the bond
-        // carried from bead `i0 − 1`), and only the lanes whose prev is
-        // elsewhere or of another type compute their own.
+        // Bonds, each computed once (as in `wide::eight`): only the lanes
+        // whose prev is elsewhere or of another type compute their own.
         let (dnx, dny) = (_mm256_sub_pd(xn, xi), _mm256_sub_pd(yn, yi));
         let rn = _mm256_sqrt_pd(_mm256_add_pd(
             _mm256_mul_pd(dnx, dnx),
@@ -541,20 +521,54 @@ pub(super) unsafe fn four(
         fx = _mm256_add_pd(fx, _mm256_mul_pd(g, vxi));
         fy = _mm256_add_pd(fy, _mm256_mul_pd(g, vyi));
 
-        // Friction tangent: `normalize_or_zero(s)`.
-        let (mut tx, mut ty) = (zero, zero);
-        if e.friction_on {
-            let rcp = _mm256_div_pd(
-                _mm256_set1_pd(1.0),
-                _mm256_sqrt_pd(_mm256_add_pd(_mm256_mul_pd(sx, sx), _mm256_mul_pd(sy, sy))),
-            );
-            let finite =
-                _mm256_cmp_pd::<_CMP_LT_OQ>(crate::avx2::abs(rcp), _mm256_set1_pd(f64::INFINITY));
-            let ok = _mm256_and_pd(finite, _mm256_cmp_pd::<_CMP_GT_OQ>(rcp, zero));
-            tx = keep(ok, _mm256_mul_pd(sx, rcp));
-            ty = keep(ok, _mm256_mul_pd(sy, rcp));
-        }
+        ((fx, fy), (sx, sy), next_bond)
+    }
+}
 
+/// Friction's tangent from `s = x_next − x_prev`: `normalize_or_zero(s)`.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn tangent((sx, sy): (__m256d, __m256d)) -> (__m256d, __m256d) {
+    let zero = _mm256_setzero_pd();
+    let rcp = _mm256_div_pd(
+        _mm256_set1_pd(1.0),
+        _mm256_sqrt_pd(_mm256_add_pd(_mm256_mul_pd(sx, sx), _mm256_mul_pd(sy, sy))),
+    );
+    let finite = _mm256_cmp_pd::<_CMP_LT_OQ>(crate::avx2::abs(rcp), _mm256_set1_pd(f64::INFINITY));
+    let ok = _mm256_and_pd(finite, _mm256_cmp_pd::<_CMP_GT_OQ>(rcp, zero));
+    (
+        keep(ok, _mm256_mul_pd(sx, rcp)),
+        keep(ok, _mm256_mul_pd(sy, rcp)),
+    )
+}
+
+/// The rest of [`four`] after [`own_terms`]' sum `(fx, fy)`: the contacts
+/// (with friction along `(tx, ty)`), the same-ring repulsion, walls and
+/// noise; stores the forces, the contact forces and (with `kick`) the
+/// kicked velocities.
+///
+/// # Safety
+/// As [`four`]; `h` is `e.half`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn with_contacts(
+    e: &Eight,
+    h: &Half,
+    i0: usize,
+    (mut fx, mut fy): (__m256d, __m256d),
+    (vxi, vyi): (__m256d, __m256d),
+    (tx, ty): (__m256d, __m256d),
+    force: &mut [f64],
+    contact: &mut [f64],
+    kick: Option<(&mut [f64], f64)>,
+) {
+    assert!(force.len() == 8 && contact.len() == 8 && e.bead_type.len() >= i0 + 4);
+    assert!(kick.as_ref().is_none_or(|(v, _)| v.len() == 8));
+    // SAFETY: the bounds are asserted above; the rest by the caller's
+    // contract.
+    unsafe {
+        let ti = _mm_loadu_si128(e.bead_type.as_ptr().add(i0) as *const __m128i);
         // Contacts, in row order, from the half list's pair forces.
         let ((fcx, fcy), own) = half_contacts(e, h, i0, ti, (vxi, vyi), (tx, ty));
         if own != 0 {
@@ -585,6 +599,57 @@ pub(super) unsafe fn four(
                 _mm256_add_pd(vyi, _mm256_mul_pd(fy, h)),
             );
         }
+    }
+}
+
+/// Forces, contact forces and (with `kick = Some(h)`) kicked velocities of
+/// the beads `i0 .. i0 + 4`, as `[x, y, …]` into `force`, `contact` and
+/// `vel_out` (4 beads = 8 values each), with the contacts from `e.half`:
+/// what `wide::eight` computes for them.
+///
+/// # Safety
+/// The CPU must have AVX2 ([`supported`]); `i0` must be a multiple of 4
+/// and `i0 + 4` not exceed the bead count; `e.half` must be set; the
+/// topology and the rows must be consistent (every index a bead index,
+/// every type a type index, every cell a ring).
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn four(
+    e: &Eight,
+    i0: usize,
+    force: &mut [f64],
+    contact: &mut [f64],
+    kick: Option<(&mut [f64], f64)>,
+    carry: Option<NextBond>,
+) -> NextBond {
+    assert!(force.len() == 8 && contact.len() == 8 && (i0 + 4) * 2 <= e.pos.len());
+    assert!(e.bead_cell.len() >= i0 + 4 && e.prev.len() >= i0 + 4 && e.next.len() >= i0 + 4);
+    assert!(e.bead_type.len() >= i0 + 4 && e.count.len() >= i0 + 4);
+    assert!(kick.as_ref().is_none_or(|(v, _)| v.len() == 8));
+    assert!(if kick.is_some() {
+        !e.friction_on
+    } else {
+        e.vel.len() == e.pos.len()
+    });
+    let h = e
+        .half
+        .as_ref()
+        .expect("the four-lane loop sums the half list's pairs");
+    // SAFETY: the velocities' bounds are asserted above; the rest by the
+    // caller's contract.
+    unsafe {
+        let v = load_xy4(match &kick {
+            Some((v, _)) => v.as_ptr(),
+            None => e.vel.as_ptr().add(2 * i0),
+        });
+        let (f, s, next_bond) = own_terms(e, i0, v, carry);
+        let zero = _mm256_setzero_pd();
+        let t = if e.friction_on {
+            tangent(s)
+        } else {
+            (zero, zero)
+        };
+        with_contacts(e, h, i0, f, v, t, force, contact, kick);
         next_bond
     }
 }
