@@ -1062,7 +1062,8 @@ impl EntryFill<'_> {
 }
 
 /// What filling a row reads: the grid built on `pos`, the topology, the
-/// domain and the pair rule; and whether the AVX-512 fill may be used.
+/// domain and the pair rule; and whether the AVX-512 or the AVX2 fill may
+/// be used.
 struct RowFill<'a> {
     grid: &'a CellGrid,
     pos: &'a [DVec2],
