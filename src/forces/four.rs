@@ -101,8 +101,7 @@ macro_rules! four_pairs {
             __m128i,
             *mut f64,
         ) = ($e, $law, $first, $second, $p, $m, $out);
-    let types = e.bead_type.as_ptr() as *const i32;
-    {
+        let types = e.bead_type.as_ptr() as *const i32;
         let ii = _mm_maskload_epi32(first.as_ptr().wrapping_add(p) as *const i32, m);
         let jj = _mm_maskload_epi32(second.as_ptr().wrapping_add(p) as *const i32, m);
         let (xi, yi) = fetch_xy(e.fetch, e.pos.as_ptr(), m, ii);
@@ -130,7 +129,6 @@ macro_rules! four_pairs {
             keep(ok, _mm256_mul_pd(dy, s)),
         );
         bits(close)
-    }
     }};
 }
 
