@@ -1747,6 +1747,15 @@ mod tests {
                         nl
                     };
                     let (a, b) = (build(true), build(false));
+                    // Where the CPU has AVX-512 or AVX2, the second build
+                    // took a lane fill (else the test compares one fill
+                    // with itself).
+                    let n = t.n_beads();
+                    #[cfg(target_arch = "x86_64")]
+                    assert_eq!(
+                        RowFill::lanes_available(n) || RowFill::four_available(n),
+                        crate::avx512::available() || crate::avx2::available()
+                    );
                     assert!(a.count.iter().any(|&c| c > 0));
                     assert_eq!(a.stride, b.stride);
                     assert_eq!(a.count, b.count);

@@ -620,9 +620,10 @@ pub(super) unsafe fn four(
     kick: Option<(&mut [f64], f64)>,
     carry: Option<NextBond>,
 ) -> NextBond {
-    assert!(force.len() == 8 && contact.len() == 8 && (i0 + 4) * 2 <= e.pos.len());
-    assert!(e.bead_cell.len() >= i0 + 4 && e.prev.len() >= i0 + 4 && e.next.len() >= i0 + 4);
-    assert!(e.bead_type.len() >= i0 + 4 && e.count.len() >= i0 + 4);
+    // The velocities' bounds (loaded here), and what the rows' sums read;
+    // `own_terms` and `with_contacts` check the rest.
+    assert!((i0 + 4) * 2 <= e.pos.len());
+    assert!(e.bead_cell.len() >= i0 + 4 && e.count.len() >= i0 + 4);
     assert!(kick.as_ref().is_none_or(|(v, _)| v.len() == 8));
     assert!(if kick.is_some() {
         !e.friction_on

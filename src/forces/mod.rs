@@ -570,7 +570,8 @@ fn symmetric(t: &[f64], n: usize) -> bool {
 /// step, kept between steps so that a step allocates nothing.
 #[derive(Debug, Clone, Default)]
 pub struct PairForces {
-    /// Pair `p`'s force on its first bead at `2p`, `2p + 1`.
+    /// Pair `p`'s force on its first bead at `2p`, `2p + 1`; the last two
+    /// values stay zero (`wide::Half::no_force`).
     force: Vec<f64>,
     /// Whether pair `p` is within the contact range: bit `p % 8` of byte `p / 8`.
     near: Vec<u8>,
