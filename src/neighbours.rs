@@ -859,6 +859,20 @@ impl HalfList {
         &self.entries[self.group_start[g] as usize..self.group_start[g + 1] as usize]
     }
 
+    /// Where each group's entries start in [`HalfList::all_entries`]
+    /// (`⌈n/8⌉ + 1` values, the last their end), for loops that walk the
+    /// groups without slicing each.
+    #[inline]
+    pub fn group_starts(&self) -> &[u32] {
+        &self.group_start
+    }
+
+    /// All groups' entries, group after group (see [`HalfList::group`]).
+    #[inline]
+    pub fn all_entries(&self) -> &[u32] {
+        &self.entries
+    }
+
     /// Builds the half list of `nl`'s rows (complete, so symmetric: `j` is
     /// in `i`'s row exactly when `i` is in `j`'s) from the pairs each bead
     /// leads as the row fill counted them into `led`, if `wanted` and every

@@ -41,6 +41,31 @@ pub(super) fn supported(model: &Model, beads: usize) -> bool {
         && crate::avx2::available()
 }
 
+/// The terms' switches, read from [`Eight`] once per [`chunk`] (the rare
+/// terms' coefficients as flags, so that each call tests a byte).
+#[derive(Clone, Copy)]
+struct Switches {
+    pressure: bool,
+    friction: bool,
+    damping: bool,
+    bending: bool,
+    walls: bool,
+    noise: bool,
+}
+
+impl Switches {
+    fn of(e: &Eight) -> Self {
+        Switches {
+            pressure: e.pressure_on,
+            friction: e.friction_on,
+            damping: e.bond_damping != 0.0,
+            bending: e.bending != 0.0,
+            walls: e.walls,
+            noise: e.noise.is_some(),
+        }
+    }
+}
+
 /// `t[law]` in the lanes of `mask` (zero elsewhere): the one value where
 /// the table has one (`law` is not computed then), else a gather.
 ///
@@ -245,18 +270,19 @@ unsafe fn add_friction(
 #[target_feature(enable = "avx2")]
 unsafe fn half_contacts(
     e: &Eight,
+    sw: Switches,
     h: &Half,
     i0: usize,
     ti: __m128i,
     (vxi, vyi): (__m256d, __m256d),
     (tx, ty): (__m256d, __m256d),
 ) -> ((__m256d, __m256d), u32) {
-    assert!(i0.is_multiple_of(4));
-    let group = h.list.group(i0 / 8);
-    let lane0 = i0 % 8;
+    debug_assert!(i0.is_multiple_of(4) && e.count.len() >= i0 + 4);
     let (first, second) = h.list.pairs();
-    // SAFETY: the loads read four of the group's rows of eight; gathered
-    // pairs, beads and types are in range by the caller's contract.
+    // SAFETY: the loads read four lanes of the group's rows of eight, which
+    // end within the entries (`rows` is bounded above), and the group's
+    // start is in `starts` by the caller's contract ([`chunk`] asserts it);
+    // gathered pairs, beads and types are in range by the same contract.
     unsafe {
         let zero = _mm256_setzero_pd();
         let izero = _mm_setzero_si128();
@@ -266,8 +292,20 @@ unsafe fn half_contacts(
         let (mut fcx, mut fcy, mut own) = (zero, zero, 0);
         // The group's rows of eight up to the four beads' longest row (the
         // rest hold no entry of theirs).
-        let rows = e.count[i0..i0 + 4].iter().copied().max().unwrap_or(0) as usize;
-        if !e.friction_on {
+        let count = _mm_loadu_si128(e.count.as_ptr().add(i0) as *const __m128i);
+        let count = _mm_max_epu32(count, _mm_shuffle_epi32::<0b01_00_11_10>(count));
+        let count = _mm_max_epu32(count, _mm_shuffle_epi32::<0b10_11_00_01>(count));
+        let rows = _mm_cvtsi128_si32(count) as u32 as usize;
+        // The group's entries from `at`, `steps` rows of eight (no more
+        // than the buffer holds, whatever the starts).
+        let (starts, entries) = (h.list.group_starts(), h.list.all_entries());
+        let g = i0 / 8;
+        debug_assert!(starts.len() > g + 1);
+        let at = *starts.get_unchecked(g) as usize;
+        let end = (*starts.get_unchecked(g + 1) as usize).min(entries.len());
+        let rows = rows.min(end.saturating_sub(at) / 8);
+        let mut row = entries.as_ptr().wrapping_add(at + i0 % 8);
+        if !sw.friction {
             // Without friction a row step only adds its pair forces: each
             // lane without a pair (a same-ring entry, or none) reads the
             // slot of no force, and adds `±0`, which leaves the sum as it
@@ -276,8 +314,9 @@ unsafe fn half_contacts(
             let (all, no_force) = (_mm_set1_epi32(-1), _mm_set1_epi32(h.no_force() as i32));
             let index = _mm_set1_epi32(ENTRY_INDEX as i32);
             const { assert!(PARTNER == 1 << 30) };
-            for row in group.chunks_exact(8).take(rows) {
-                let en = _mm_loadu_si128(row.as_ptr().add(lane0) as *const __m128i);
+            for _ in 0..rows {
+                let en = _mm_loadu_si128(row as *const __m128i);
+                row = row.wrapping_add(8);
                 // `SAME_RING` and `NO_ENTRY` have the sign bit; pairs not.
                 let pair = _mm_cmpgt_epi32(en, all);
                 let invalid = _mm_cmpeq_epi32(en, all);
@@ -293,8 +332,9 @@ unsafe fn half_contacts(
             }
             return ((fcx, fcy), own);
         }
-        for row in group.chunks_exact(8).take(rows) {
-            let en = _mm_loadu_si128(row.as_ptr().add(lane0) as *const __m128i);
+        for _ in 0..rows {
+            let en = _mm_loadu_si128(row as *const __m128i);
+            row = row.wrapping_add(8);
             let invalid = _mm_cmpeq_epi32(en, _mm_set1_epi32(NO_ENTRY as i32));
             // `SAME_RING` is the sign bit (which `NO_ENTRY` has too).
             const { assert!(SAME_RING == 1 << 31) };
@@ -310,7 +350,7 @@ unsafe fn half_contacts(
             let (pair64, flip) = (wide(pair), _mm256_and_pd(wide(partner), sign));
             fcx = select(pair64, fcx, _mm256_add_pd(fcx, _mm256_xor_pd(cx, flip)));
             fcy = select(pair64, fcy, _mm256_add_pd(fcy, _mm256_xor_pd(cy, flip)));
-            if e.friction_on {
+            if sw.friction {
                 // Pairs in range: bit `p % 8` of byte `p / 8`.
                 let bytes = fetch_u32::<1>(
                     e.fetch,
@@ -408,8 +448,7 @@ fn last(v: __m256d) -> f64 {
 
 /// The terms of the beads `i0 .. i0 + 4` that no other ring's bead enters,
 /// in the term files' order: bonds (each computed once: lane `l` takes the
-/// negation of lane `l − 1`'s bond to its next, lane 0 the one `carry`
-/// brings), bond damping, pressure, bending and drag, for the velocities
+/// negation of lane `l − 1`'s bond to its next, lane 0 the one `c` brings), bond damping, pressure, bending and drag, for the velocities
 /// `(vxi, vyi)`. Returns their sum, `s = x_next − x_prev` (friction's
 /// tangent) and the bond to carry to the next four beads.
 ///
@@ -419,14 +458,15 @@ fn last(v: __m256d) -> f64 {
 #[target_feature(enable = "avx2")]
 unsafe fn own_terms(
     e: &Eight,
+    sw: Switches,
     i0: usize,
     (vxi, vyi): (__m256d, __m256d),
-    carry: Option<NextBond>,
+    c: NextBond,
 ) -> ((__m256d, __m256d), (__m256d, __m256d), NextBond) {
-    assert!((i0 + 4) * 2 <= e.pos.len() && e.prev.len() >= i0 + 4 && e.next.len() >= i0 + 4);
-    assert!(e.bead_type.len() >= i0 + 4);
-    // SAFETY: bounds of the contiguous loads are asserted above; fetched
-    // indices are valid by the caller's contract.
+    debug_assert!((i0 + 4) * 2 <= e.pos.len() && e.prev.len() >= i0 + 4);
+    debug_assert!(e.next.len() >= i0 + 4 && e.bead_type.len() >= i0 + 4);
+    // SAFETY: the contiguous loads are in bounds and the fetched indices
+    // valid by the caller's contract.
     unsafe {
         let zero = _mm256_setzero_pd();
         let (xi, yi) = load_xy4(e.pos.as_ptr().add(2 * i0));
@@ -439,12 +479,12 @@ unsafe fn own_terms(
         // Each bead's type's K, l0 and P: the first bead's, broadcast, where
         // the four share its type (nearly always: a ring is of one type),
         // else lane by lane.
-        let t0 = e.bead_type[i0];
+        let t0 = _mm_cvtsi128_si32(ti) as u32;
         let one_type = bits32(_mm_cmpeq_epi32(ti, _mm_set1_epi32(t0 as i32))) == 0xf;
         let tp = |l: usize| &e.types[e.bead_type[i0 + l] as usize];
         let per_type = |v: fn(&crate::model::TypeParams) -> f64| {
             if one_type {
-                _mm256_set1_pd(v(&e.types[t0 as usize]))
+                _mm256_set1_pd(v(e.types.get_unchecked(t0 as usize)))
             } else {
                 _mm256_setr_pd(v(tp(0)), v(tp(1)), v(tp(2)), v(tp(3)))
             }
@@ -462,12 +502,6 @@ unsafe fn own_terms(
         ));
         let sn = _mm256_div_pd(_mm256_mul_pd(k, _mm256_sub_pd(rn, l0)), rn);
         let (bnx, bny) = (_mm256_mul_pd(dnx, sn), _mm256_mul_pd(dny, sn));
-        let c = carry.unwrap_or(NextBond {
-            x: 0.0,
-            y: 0.0,
-            r: 0.0,
-            ty: u32::MAX,
-        });
         let along = _mm_and_si128(
             _mm_cmpeq_epi32(prev, _mm_sub_epi32(beads, _mm_set1_epi32(1))),
             _mm_cmpeq_epi32(ti, _mm_alignr_epi8::<12>(ti, _mm_set1_epi32(c.ty as i32))),
@@ -497,21 +531,21 @@ unsafe fn own_terms(
             x: last(bnx),
             y: last(bny),
             r: last(rn),
-            ty: e.bead_type[i0 + 3],
+            ty: _mm_extract_epi32::<3>(ti) as u32,
         };
 
-        if e.bond_damping != 0.0 {
+        if sw.damping {
             (fx, fy) = per_lane(fx, fy, |l, f| f + damping_at(e, i0 + l));
         }
 
         // Pressure: `0.5 P (s_y, −s_x)` with `s = x_next − x_prev`.
         let (sx, sy) = (_mm256_sub_pd(xn, xp), _mm256_sub_pd(yn, yp));
-        if e.pressure_on {
+        if sw.pressure {
             let hp = _mm256_mul_pd(_mm256_set1_pd(0.5), pressure);
             fx = _mm256_add_pd(fx, _mm256_mul_pd(hp, sy));
             fy = _mm256_add_pd(fy, _mm256_mul_pd(hp, neg(sx)));
         }
-        if e.bending != 0.0 {
+        if sw.bending {
             (fx, fy) = per_lane(fx, fy, |l, f| f + bending_at(e, i0 + l));
         }
         // Drag: `−γ v`.
@@ -543,7 +577,7 @@ fn tangent((sx, sy): (__m256d, __m256d)) -> (__m256d, __m256d) {
 /// The rest of [`four`] after [`own_terms`]' sum `(fx, fy)`: the contacts
 /// (with friction along `(tx, ty)`), the same-ring repulsion, walls and
 /// noise; stores the forces, the contact forces and (with `kick`) the
-/// kicked velocities.
+/// kicked velocities at `out`'s pointers.
 ///
 /// # Safety
 /// As [`four`]; `h` is `e.half`.
@@ -552,23 +586,19 @@ fn tangent((sx, sy): (__m256d, __m256d)) -> (__m256d, __m256d) {
 #[target_feature(enable = "avx2")]
 unsafe fn with_contacts(
     e: &Eight,
+    sw: Switches,
     h: &Half,
     i0: usize,
     (mut fx, mut fy): (__m256d, __m256d),
     (vxi, vyi): (__m256d, __m256d),
     (tx, ty): (__m256d, __m256d),
-    force: &mut [f64],
-    contact: &mut [f64],
-    kick: Option<(&mut [f64], f64)>,
+    out: Out,
 ) {
-    assert!(force.len() == 8 && contact.len() == 8 && e.bead_type.len() >= i0 + 4);
-    assert!(kick.as_ref().is_none_or(|(v, _)| v.len() == 8));
-    // SAFETY: the bounds are asserted above; the rest by the caller's
-    // contract.
+    // SAFETY: by the caller's contract.
     unsafe {
         let ti = _mm_loadu_si128(e.bead_type.as_ptr().add(i0) as *const __m128i);
         // Contacts, in row order, from the half list's pair forces.
-        let ((fcx, fcy), own) = half_contacts(e, h, i0, ti, (vxi, vyi), (tx, ty));
+        let ((fcx, fcy), own) = half_contacts(e, sw, h, i0, ti, (vxi, vyi), (tx, ty));
         if own != 0 {
             (fx, fy) = per_lane(fx, fy, |l, f| {
                 if own & (1 << l) != 0 {
@@ -580,19 +610,21 @@ unsafe fn with_contacts(
         }
         fx = _mm256_add_pd(fx, fcx);
         fy = _mm256_add_pd(fy, fcy);
-        if e.walls {
+        if sw.walls {
             (fx, fy) = per_lane(fx, fy, |l, f| f + wall_at(e, i0 + l));
         }
-        if let Some(n) = &e.noise {
+        if sw.noise
+            && let Some(n) = &e.noise
+        {
             (fx, fy) = per_lane(fx, fy, |l, f| f + noise_at(e, n, i0 + l));
         }
 
-        store_xy4(force.as_mut_ptr(), fx, fy);
-        store_xy4(contact.as_mut_ptr(), fcx, fcy);
-        if let Some((v, h)) = kick {
-            let h = _mm256_set1_pd(h);
+        store_xy4(out.force, fx, fy);
+        store_xy4(out.contact, fcx, fcy);
+        if !out.kick.is_null() {
+            let h = _mm256_set1_pd(out.h);
             store_xy4(
-                v.as_mut_ptr(),
+                out.kick,
                 _mm256_add_pd(vxi, _mm256_mul_pd(fx, h)),
                 _mm256_add_pd(vyi, _mm256_mul_pd(fy, h)),
             );
@@ -600,31 +632,84 @@ unsafe fn with_contacts(
     }
 }
 
-/// Forces, contact forces and (with `kick = Some(h)`) kicked velocities of
-/// the beads `i0 .. i0 + 4`, as `[x, y, …]` into `force`, `contact` and
-/// `vel_out` (4 beads = 8 values each), with the contacts from `e.half`:
-/// what `wide::eight` computes for them.
+/// Where [`four`] stores its four beads' values, `[x, y, …]` (8 values
+/// each): the forces, the contact forces and, with the fused kick (`kick`
+/// not null), the velocities (which it also reads), kicked by `h`.
+#[derive(Clone, Copy)]
+struct Out {
+    force: *mut f64,
+    contact: *mut f64,
+    kick: *mut f64,
+    h: f64,
+}
+
+/// Forces, contact forces and (with `out.kick`) kicked velocities of the
+/// beads `i0 .. i0 + 4` into `out`, with the contacts from `h`: what
+/// `wide::eight` computes for them.
 ///
 /// # Safety
-/// The CPU must have AVX2 ([`supported`]); `i0` must be a multiple of 4
-/// and `i0 + 4` not exceed the bead count; `e.half` must be set; the
-/// topology and the rows must be consistent (every index a bead index,
-/// every type a type index, every cell a ring).
+/// As [`chunk`], which checks the bounds once for all its calls: the CPU
+/// must have AVX2; `i0` must be a multiple of 4 and the beads `i0 .. i0 +
+/// 4` in every per-bead slice of `e` (`pos`, and `vel` unless `out.kick`
+/// holds the velocities); `out`'s pointers must be writable for 8 values;
+/// `h` is `e.half`; the topology and the rows must be consistent (every
+/// index a bead index, every type a type index, every cell a ring).
 #[inline]
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn four(
+unsafe fn four(
+    e: &Eight,
+    sw: Switches,
+    h: &Half,
+    i0: usize,
+    out: Out,
+    carry: NextBond,
+) -> NextBond {
+    // SAFETY: by the caller's contract.
+    unsafe {
+        let v = load_xy4(if out.kick.is_null() {
+            e.vel.as_ptr().add(2 * i0)
+        } else {
+            out.kick
+        });
+        let (f, s, next_bond) = own_terms(e, sw, i0, v, carry);
+        let zero = _mm256_setzero_pd();
+        let t = if sw.friction {
+            tangent(s)
+        } else {
+            (zero, zero)
+        };
+        with_contacts(e, sw, h, i0, f, v, t, out);
+        next_bond
+    }
+}
+
+/// Forces, contact forces and (with `kick = Some((v, h))`) kicked
+/// velocities of the beads `i0 ..` of `force` (and `contact`, and `v`),
+/// as `[x, y, …]`, four at a time, each four carrying its last bond to the
+/// next; returns the beads it took (a multiple of 4: the rest go bead by
+/// bead). One loop rather than a call per four beads, so that what the
+/// calls share (the model's fields, the terms' switches) is loaded once,
+/// and the bounds are checked once.
+///
+/// # Safety
+/// The CPU must have AVX2 ([`supported`]); `i0` must be a multiple of 4;
+/// `e.half` must be set; the topology and the rows must be consistent
+/// (every index a bead index, every type a type index, every cell a ring).
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn chunk(
     e: &Eight,
     i0: usize,
     force: &mut [f64],
     contact: &mut [f64],
     kick: Option<(&mut [f64], f64)>,
-    carry: Option<NextBond>,
-) -> NextBond {
-    // The velocities' bounds (loaded here), and what the rows' sums read;
-    // `own_terms` and `with_contacts` check the rest.
-    assert!((i0 + 4) * 2 <= e.pos.len());
-    assert!(e.bead_cell.len() >= i0 + 4 && e.count.len() >= i0 + 4);
-    assert!(kick.as_ref().is_none_or(|(v, _)| v.len() == 8));
+) -> usize {
+    let taken = force.len() / 8 * 4;
+    let end = i0 + taken;
+    assert!(i0.is_multiple_of(4) && force.len() == contact.len());
+    assert!(kick.as_ref().is_none_or(|(v, _)| v.len() == force.len()));
+    // What the calls read bead by bead (the rows' counts with them).
+    assert!(end * 2 <= e.pos.len() && e.prev.len() >= end && e.next.len() >= end);
+    assert!(e.bead_type.len() >= end && e.count.len() >= end);
     assert!(if kick.is_some() {
         !e.friction_on
     } else {
@@ -634,50 +719,40 @@ pub(super) unsafe fn four(
         .half
         .as_ref()
         .expect("the four-lane loop sums the half list's pairs");
-    // SAFETY: the velocities' bounds are asserted above; the rest by the
-    // caller's contract.
-    unsafe {
-        let v = load_xy4(match &kick {
-            Some((v, _)) => v.as_ptr(),
-            None => e.vel.as_ptr().add(2 * i0),
-        });
-        let (f, s, next_bond) = own_terms(e, i0, v, carry);
-        let zero = _mm256_setzero_pd();
-        let t = if e.friction_on {
-            tangent(s)
-        } else {
-            (zero, zero)
+    // Each four's group start and the next (`half_contacts`).
+    assert!(h.list.group_starts().len() > end.div_ceil(8));
+    // Kept as bytes (else the compiler re-derives the flags from `e` in
+    // each call).
+    let sw = std::hint::black_box(Switches::of(e));
+    let (force, contact) = (force.as_mut_ptr(), contact.as_mut_ptr());
+    let (kick, h_kick) = match kick {
+        Some((v, h)) => (v.as_mut_ptr(), h),
+        None => (std::ptr::null_mut(), 0.0),
+    };
+    // No bond to carry into the first four (no bead has type `u32::MAX`,
+    // so each computes its bond to its prev).
+    let mut carry = NextBond {
+        x: 0.0,
+        y: 0.0,
+        r: 0.0,
+        ty: u32::MAX,
+    };
+    for k in (0..taken).step_by(4) {
+        // SAFETY: the bounds are asserted above (bead `i0 + k` is value
+        // `2k` of the chunk's slices); the rest by the caller's contract.
+        carry = unsafe {
+            let out = Out {
+                force: force.add(2 * k),
+                contact: contact.add(2 * k),
+                kick: if kick.is_null() {
+                    kick
+                } else {
+                    kick.add(2 * k)
+                },
+                h: h_kick,
+            };
+            four(e, sw, h, i0 + k, out, carry)
         };
-        with_contacts(e, h, i0, f, v, t, force, contact, kick);
-        next_bond
     }
-}
-
-/// [`four`] over the beads `i0 ..` of `force` (and `contact`, and `kick`'s
-/// velocities), four at a time, each call carrying its last bond to the
-/// next; returns the beads it took (a multiple of 4: the rest go bead by
-/// bead). One loop here rather than a call per four beads, so that what
-/// the calls share (the model's fields, the terms' switches) is loaded once.
-///
-/// # Safety
-/// As [`four`], for every four beads taken.
-#[target_feature(enable = "avx2")]
-pub(super) unsafe fn chunk(
-    e: &Eight,
-    i0: usize,
-    force: &mut [f64],
-    contact: &mut [f64],
-    mut kick: Option<(&mut [f64], f64)>,
-) -> usize {
-    assert!(
-        force.len() == contact.len() && kick.as_ref().is_none_or(|(v, _)| v.len() == force.len())
-    );
-    let (mut k, mut carry) = (0, None);
-    for (f, c) in force.chunks_exact_mut(8).zip(contact.chunks_exact_mut(8)) {
-        let v = kick.as_mut().map(|(v, h)| (&mut v[2 * k..2 * k + 8], *h));
-        // SAFETY: by the caller's contract.
-        carry = Some(unsafe { four(e, i0 + k, f, c, v, carry) });
-        k += 4;
-    }
-    k
+    taken
 }
