@@ -147,8 +147,9 @@ fn lanes_of(mask: __m128i, idx: __m128i) -> [i32; 4] {
 ///
 /// # Safety
 /// The CPU must have AVX2; every unmasked index `i` must be a bead index
-/// (`2i + 1 < v.len()`), and `v` must hold bead 0 (masked lanes of the
-/// plain loads read it).
+/// (`2i + 1 < v.len()`) below `2^28` (so that its byte offset fits 32
+/// bits), and `v` must hold bead 0 (masked lanes of the plain loads read
+/// it).
 #[inline]
 #[target_feature(enable = "avx2")]
 pub(crate) unsafe fn fetch_xy(
@@ -170,8 +171,11 @@ pub(crate) unsafe fn fetch_xy(
                 )
             }
             Fetch::Loads => {
-                let at = lanes_of(mask, idx);
-                let l = |k: usize| _mm_loadu_pd(v.add(2 * at[k] as u32 as usize));
+                // Byte offsets, shifted in one instruction rather than lane
+                // by lane.
+                let at = lanes_of(mask, _mm_slli_epi32::<4>(idx));
+                let b = v as *const u8;
+                let l = |k: usize| _mm_loadu_pd(b.add(at[k] as u32 as usize) as *const f64);
                 // `[x0, y0, x2, y2]` and `[x1, y1, x3, y3]`.
                 let a = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(l(0)), l(2));
                 let b = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(l(1)), l(3));
@@ -241,45 +245,59 @@ pub(crate) unsafe fn probe() -> Fetch {
     })
 }
 
-/// The separations `(dx, dy)` of four pairs by minimum image: the
-/// arithmetic of [`Domain::delta`] in lanes, so its bits (as
-/// [`crate::avx512::min_image`]): a lane more than half a side apart is
-/// folded by `d − L round(d / L)`, the others are unchanged.
-#[inline]
-#[target_feature(enable = "avx2")]
-pub(crate) fn min_image(
-    domain: &Domain,
-    mask: __m256d,
-    dx: __m256d,
-    dy: __m256d,
-) -> (__m256d, __m256d) {
-    if !domain.periodic() {
-        return (dx, dy);
-    }
-    let (lx, ly) = (_mm256_set1_pd(domain.size.x), _mm256_set1_pd(domain.size.y));
-    let beyond = |d: __m256d, half: f64| {
-        _mm256_and_pd(
-            mask,
-            _mm256_cmp_pd::<_CMP_GT_OQ>(abs(d), _mm256_set1_pd(half)),
-        )
-    };
-    let far_x = beyond(dx, 0.5 * domain.size.x);
-    let far_y = beyond(dy, 0.5 * domain.size.y);
-    if bits(_mm256_or_pd(far_x, far_y)) == 0 {
-        return (dx, dy);
-    }
-    let fold = |far: __m256d, d: __m256d, l: __m256d| {
-        if bits(far) == 0 {
-            return d;
+/// The domain as [`Images::fold`] folds separations by minimum image, its
+/// sides and half sides in registers: made once for a loop of many folds.
+#[derive(Clone, Copy)]
+pub(crate) struct Images {
+    periodic: bool,
+    side: (__m256d, __m256d),
+    half: (__m256d, __m256d),
+}
+
+impl Images {
+    /// The folds of `domain`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn of(domain: &Domain) -> Self {
+        let (l, h) = (domain.size, 0.5 * domain.size);
+        Images {
+            periodic: domain.periodic(),
+            side: (_mm256_set1_pd(l.x), _mm256_set1_pd(l.y)),
+            half: (_mm256_set1_pd(h.x), _mm256_set1_pd(h.y)),
         }
-        let q = _mm256_div_pd(d, l);
-        select(
-            far,
-            d,
-            _mm256_sub_pd(d, _mm256_mul_pd(l, round_half_away(q))),
-        )
-    };
-    (fold(far_x, dx, lx), fold(far_y, dy, ly))
+    }
+
+    /// The separations `(dx, dy)` of four pairs (the lanes of `mask`) by
+    /// minimum image: the arithmetic of [`Domain::delta`] in lanes, so its
+    /// bits (as [`crate::avx512::min_image`]): a lane more than half a side
+    /// apart is folded by `d − L round(d / L)`, the others are unchanged.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn fold(&self, mask: __m256d, dx: __m256d, dy: __m256d) -> (__m256d, __m256d) {
+        if !self.periodic {
+            return (dx, dy);
+        }
+        let beyond = |d: __m256d, half: __m256d| {
+            _mm256_and_pd(mask, _mm256_cmp_pd::<_CMP_GT_OQ>(abs(d), half))
+        };
+        let far_x = beyond(dx, self.half.0);
+        let far_y = beyond(dy, self.half.1);
+        if bits(_mm256_or_pd(far_x, far_y)) == 0 {
+            return (dx, dy);
+        }
+        let fold = |far: __m256d, d: __m256d, l: __m256d| {
+            if bits(far) == 0 {
+                return d;
+            }
+            let q = _mm256_div_pd(d, l);
+            select(
+                far,
+                d,
+                _mm256_sub_pd(d, _mm256_mul_pd(l, round_half_away(q))),
+            )
+        };
+        (fold(far_x, dx, self.side.0), fold(far_y, dy, self.side.1))
+    }
 }
 
 /// `f64::round` in lanes (nearest integer, halves away from zero): the
@@ -363,7 +381,7 @@ mod tests {
                 // SAFETY: AVX2 checked above; the chunk holds 8 values.
                 let (x, y) = unsafe {
                     let (dx, dy) = load_xy4(d.as_ptr() as *const f64);
-                    min_image(&domain, wide(_mm_set1_epi32(-1)), dx, dy)
+                    Images::of(&domain).fold(wide(_mm_set1_epi32(-1)), dx, dy)
                 };
                 let (wx, wy): (Vec<u64>, Vec<u64>) = d
                     .iter()

@@ -1484,7 +1484,7 @@ mod wide {
 #[cfg(target_arch = "x86_64")]
 mod four {
     use super::{RowFill, Rows};
-    use crate::avx2::{bits, bits32, first_lanes, min_image, wide};
+    use crate::avx2::{Images, bits, bits32, first_lanes, wide};
     use std::arch::x86_64::*;
     use std::mem::MaybeUninit;
 
@@ -1572,7 +1572,8 @@ mod four {
     }
 
     /// Bead `i`'s row from the `m` candidates `c` of its bin
-    /// ([`RowFill::scalar_row`]'s row and counts).
+    /// ([`RowFill::scalar_row`]'s row and counts), folding separations by
+    /// `images` (`f.domain`'s).
     ///
     /// # Safety
     /// The CPU must have AVX2; `c` must hold the candidates of bead `i`'s
@@ -1580,6 +1581,7 @@ mod four {
     #[target_feature(enable = "avx2")]
     unsafe fn row_of(
         f: &RowFill,
+        images: &Images,
         i: usize,
         c: &Candidates,
         m: usize,
@@ -1619,12 +1621,7 @@ mod four {
             };
             keep = _mm_andnot_si128(excluded, keep);
             let lanes = wide(keep);
-            let (dx, dy) = min_image(
-                f.domain,
-                lanes,
-                _mm256_sub_pd(xiv, xj),
-                _mm256_sub_pd(yiv, yj),
-            );
+            let (dx, dy) = images.fold(lanes, _mm256_sub_pd(xiv, xj), _mm256_sub_pd(yiv, yj));
             let r2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
             let near = bits(_mm256_and_pd(lanes, _mm256_cmp_pd::<_CMP_LT_OQ>(r2, c2)));
             if near == 0 {
@@ -1680,6 +1677,7 @@ mod four {
         }
         let mut c = Candidates::new();
         let m = c.around(f, bin);
+        let images = Images::of(f.domain);
         let mut longest = 0usize;
         for &i in members {
             let i = i as usize;
@@ -1688,7 +1686,7 @@ mod four {
             // candidates are those of its bin.
             let row = unsafe { out.row(i) };
             let (k, led) = match m {
-                Some(m) => unsafe { row_of(f, i, &c, m, row) },
+                Some(m) => unsafe { row_of(f, &images, i, &c, m, row) },
                 None => f.scalar_row(i, row),
             };
             // SAFETY: as above.
@@ -1709,7 +1707,7 @@ mod four {
         let mut c = Candidates::new();
         match c.around(f, f.grid.bin_of[i] as usize) {
             // SAFETY: the candidates are those of bead `i`'s bin.
-            Some(m) => unsafe { row_of(f, i, &c, m, row) },
+            Some(m) => unsafe { row_of(f, &Images::of(f.domain), i, &c, m, row) },
             None => f.scalar_row(i, row),
         }
     }

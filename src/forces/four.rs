@@ -23,7 +23,7 @@ use super::wide::{
     Eight, Half, NextBond, PairTable, bending_at, damping_at, noise_at, own_ring, wall_at,
 };
 use crate::avx2::{
-    bits, bits32, fetch_u32, fetch_xy, first_lanes, keep, load_xy4, min_image, narrow, neg, select,
+    Images, bits, bits32, fetch_u32, fetch_xy, first_lanes, keep, load_xy4, narrow, neg, select,
     store_xy4, wide,
 };
 use crate::model::Model;
@@ -31,11 +31,12 @@ use crate::neighbours::{ENTRY_INDEX, NO_ENTRY, PARTNER, SAME_RING};
 use glam::DVec2;
 use std::arch::x86_64::*;
 
-/// Whether the four-lane loop can take this model (indices must fit 32-bit
-/// gather indices) and the CPU has AVX2; it also needs the half list and a
-/// symmetric adhesion table, which the caller checks.
+/// Whether the four-lane loop can take this model (bead indices must fit
+/// the fetches' 32-bit byte offsets: [`fetch_xy`]) and the CPU has AVX2;
+/// it also needs the half list and a symmetric adhesion table, which the
+/// caller checks.
 pub(super) fn supported(model: &Model, beads: usize) -> bool {
-    beads < (i32::MAX as usize) / 2
+    beads < 1 << 28
         && model.adhesion.len() == model.types.len().pow(2)
         && model.friction.len() == model.types.len().pow(2)
         && crate::avx2::available()
@@ -117,9 +118,9 @@ fn contact_law(
 /// must be pairs of the slices, and `$out .. $out + 8` writable.
 macro_rules! four_pairs {
     ($e:expr, $law:expr, $first:expr, $second:expr, $p:expr, $m:expr, $out:expr) => {{
-        let (e, (nt, rc2, repulsion, r_a), first, second, p, m, out): (
+        let (e, (nt, rc2, repulsion, r_a, images), first, second, p, m, out): (
             &Eight,
-            (__m128i, __m256d, (__m256d, __m256d), __m256d),
+            (__m128i, __m256d, (__m256d, __m256d), __m256d, &Images),
             &[u32],
             &[u32],
             usize,
@@ -131,12 +132,7 @@ macro_rules! four_pairs {
         let jj = _mm_maskload_epi32(second.as_ptr().wrapping_add(p) as *const i32, m);
         let (xi, yi) = fetch_xy(e.fetch, e.pos.as_ptr(), m, ii);
         let (xj, yj) = fetch_xy(e.fetch, e.pos.as_ptr(), m, jj);
-        let (dx, dy) = min_image(
-            e.domain,
-            wide(m),
-            _mm256_sub_pd(xi, xj),
-            _mm256_sub_pd(yi, yj),
-        );
+        let (dx, dy) = images.fold(wide(m), _mm256_sub_pd(xi, xj), _mm256_sub_pd(yi, yj));
         let r2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
         let close = _mm256_and_pd(wide(m), _mm256_cmp_pd::<_CMP_LT_OQ>(r2, rc2));
         let ka = lookup(&e.adhesion, close, || {
@@ -183,7 +179,8 @@ pub(super) unsafe fn pair_forces(
         _mm256_set1_pd(e.repulsion_range),
         _mm256_set1_pd(e.adhesion_range),
     );
-    let law = (_mm_set1_epi32(e.nt as i32), rc2, (k_r, r_r), r_a);
+    let images = Images::of(e.domain);
+    let law = (_mm_set1_epi32(e.nt as i32), rc2, (k_r, r_r), r_a, &images);
     // Blocks whose eight pairs are all in the list take the loop without
     // masks (all-ones masks fold away); the last, short one masks its lanes.
     let full = ((first.len() - p0.min(first.len())) / 8).min(near.len());
@@ -719,8 +716,10 @@ pub(super) unsafe fn chunk(
         .half
         .as_ref()
         .expect("the four-lane loop sums the half list's pairs");
-    // Each four's group start and the next (`half_contacts`).
+    // Each four's group start and the next (`half_contacts`), and pair
+    // indices that `fetch_xy` takes (below `2^28`).
     assert!(h.list.group_starts().len() > end.div_ceil(8));
+    assert!(h.force.len() <= 1 << 29);
     // Kept as bytes (else the compiler re-derives the flags from `e` in
     // each call).
     let sw = std::hint::black_box(Switches::of(e));
