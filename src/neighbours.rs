@@ -746,6 +746,9 @@ pub struct HalfList {
     /// Start of each group's entries (`⌈n/8⌉ + 1` values).
     group_start: Vec<u32>,
     entries: Vec<u32>,
+    /// Per bead, 1 where its row holds a bead of its own ring (a
+    /// [`SAME_RING`] entry), else 0.
+    same_ring: Vec<u8>,
     built: bool,
 }
 
@@ -867,6 +870,13 @@ impl HalfList {
         &self.group_start
     }
 
+    /// Per bead, 1 where its row holds a bead of its own ring (a
+    /// [`SAME_RING`] entry), else 0.
+    #[inline]
+    pub fn same_ring(&self) -> &[u8] {
+        &self.same_ring
+    }
+
     /// All groups' entries, group after group (see [`HalfList::group`]).
     #[inline]
     pub fn all_entries(&self) -> &[u32] {
@@ -928,6 +938,7 @@ impl HalfList {
         // Every entry is written below (each bead writes its own, the
         // padding past its row included): no need to clear.
         self.entries.resize(entries, NO_ENTRY);
+        self.same_ring.resize(n, 0);
         let fill = EntryFill {
             list,
             count,
@@ -941,6 +952,7 @@ impl HalfList {
             first: Disjoint(self.first.as_mut_ptr()),
             second: Disjoint(self.second.as_mut_ptr()),
             out: Disjoint(self.entries.as_mut_ptr()),
+            same_ring: Disjoint(self.same_ring.as_mut_ptr()),
         };
         // Every bead writes its entries and the pairs it leads, checks the
         // rows where it reads them, and counts its entries for pairs it is
@@ -950,7 +962,7 @@ impl HalfList {
         // pairs.
         let seconds = (0..n).into_par_iter().with_min_len(256).map(|i| {
             // SAFETY: the buffers are sized above, and bead `i` writes only
-            // its own entries and pairs.
+            // its own entries, pairs and flag.
             unsafe { fill.write_entries(i) }
         });
         self.built = seconds.sum::<Option<usize>>() == Some(pairs);
@@ -973,6 +985,7 @@ struct EntryFill<'a> {
     first: Disjoint<u32>,
     second: Disjoint<u32>,
     out: Disjoint<u32>,
+    same_ring: Disjoint<u8>,
 }
 
 impl EntryFill<'_> {
@@ -1039,18 +1052,21 @@ impl EntryFill<'_> {
     /// `i` was counted to lead).
     ///
     /// # Safety
-    /// Bead `i`'s entries and pairs are within the buffers, and no other
-    /// worker writes them.
+    /// Bead `i`'s entries, pairs and flag are within the buffers, and no
+    /// other worker writes them.
     unsafe fn write_entries(&self, i: usize) -> Option<usize> {
         let ring = self.ring(i).clone();
         let own = self.pairs_of(i);
         let (at, steps) = self.place(i);
-        let (mut p, mut seconds) = (own.start, 0);
+        let (mut p, mut seconds, mut same_ring) = (own.start, 0, 0);
         let row = self.row(i);
         for t in 0..steps {
             let e = match row.get(t) {
                 None => NO_ENTRY,
-                Some(&j) if ring.contains(&j) => j | SAME_RING,
+                Some(&j) if ring.contains(&j) => {
+                    same_ring = 1;
+                    j | SAME_RING
+                }
                 Some(&j) if j >= ring.end => {
                     if p == own.end {
                         return None;
@@ -1071,6 +1087,8 @@ impl EntryFill<'_> {
             // SAFETY: entry `t` of bead `i` is within its group's.
             unsafe { self.out.write(at + 8 * t, e) };
         }
+        // SAFETY: bead `i`'s flag, by the caller's contract.
+        unsafe { self.same_ring.write(i, same_ring) };
         (p == own.end).then_some(seconds)
     }
 }

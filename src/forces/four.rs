@@ -42,6 +42,12 @@ pub(super) fn supported(model: &Model, beads: usize) -> bool {
         && crate::avx2::available()
 }
 
+/// The fetch that the const parameter `LOADS` names: the loops are
+/// compiled once for each, so that no fetch tests which it is.
+const fn fetching(loads: bool) -> Fetch {
+    if loads { Fetch::Loads } else { Fetch::Gather }
+}
+
 /// The terms' switches, read from [`Eight`] once per [`chunk`] (the rare
 /// terms' coefficients as flags, so that each call tests a byte).
 #[derive(Clone, Copy)]
@@ -130,15 +136,15 @@ macro_rules! four_pairs {
         let types = e.bead_type.as_ptr() as *const i32;
         let ii = _mm_maskload_epi32(first.as_ptr().wrapping_add(p) as *const i32, m);
         let jj = _mm_maskload_epi32(second.as_ptr().wrapping_add(p) as *const i32, m);
-        let (xi, yi) = fetch_xy(e.fetch, e.pos.as_ptr(), m, ii);
-        let (xj, yj) = fetch_xy(e.fetch, e.pos.as_ptr(), m, jj);
+        let (xi, yi) = fetch_xy(fetching(LOADS), e.pos.as_ptr(), m, ii);
+        let (xj, yj) = fetch_xy(fetching(LOADS), e.pos.as_ptr(), m, jj);
         let (dx, dy) = images.fold(wide(m), _mm256_sub_pd(xi, xj), _mm256_sub_pd(yi, yj));
         let r2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
         let close = _mm256_and_pd(wide(m), _mm256_cmp_pd::<_CMP_LT_OQ>(r2, rc2));
         let ka = lookup(&e.adhesion, close, || {
             let (zero, c) = (_mm_setzero_si128(), narrow(close));
-            let ti = fetch_u32::<4>(e.fetch, zero, c, ii, types);
-            let tj = fetch_u32::<4>(e.fetch, zero, c, jj, types);
+            let ti = fetch_u32::<4>(fetching(LOADS), zero, c, ii, types);
+            let tj = fetch_u32::<4>(fetching(LOADS), zero, c, jj, types);
             _mm_add_epi32(_mm_mullo_epi32(ti, nt), tj)
         });
         let ra = keep(close, r_a);
@@ -171,6 +177,28 @@ pub(super) unsafe fn pair_forces(
     out: &mut [f64],
     near: &mut [u8],
 ) {
+    // SAFETY: by the caller's contract.
+    unsafe {
+        match e.fetch {
+            Fetch::Loads => pair_pass::<true>(e, first, second, p0, out, near),
+            Fetch::Gather => pair_pass::<false>(e, first, second, p0, out, near),
+        }
+    }
+}
+
+/// [`pair_forces`], fetching by plain loads (`LOADS`) or gathers.
+///
+/// # Safety
+/// As [`pair_forces`].
+#[target_feature(enable = "avx2")]
+unsafe fn pair_pass<const LOADS: bool>(
+    e: &Eight,
+    first: &[u32],
+    second: &[u32],
+    p0: usize,
+    out: &mut [f64],
+    near: &mut [u8],
+) {
     assert!(first.len() == second.len() && out.len() == 16 * near.len());
     assert!(p0 + 8 * near.len() < first.len() + 8);
     let (rc2, k_r, r_r, r_a) = (
@@ -184,23 +212,28 @@ pub(super) unsafe fn pair_forces(
     // Blocks whose eight pairs are all in the list take the loop without
     // masks (all-ones masks fold away); the last, short one masks its lanes.
     let full = ((first.len() - p0.min(first.len())) / 8).min(near.len());
-    let blocks = out.chunks_exact_mut(16).zip(near.iter_mut()).enumerate();
-    for (k, (out, near)) in blocks {
-        let (p, o) = (p0 + 8 * k, out.as_mut_ptr());
-        // SAFETY: `out` holds the block's 16 values; the pairs `p .. p + 8`
-        // are in the slices for full blocks, and the masks cover the rest.
-        let bits = unsafe {
-            if k < full {
-                let all = _mm_set1_epi32(-1);
-                four_pairs!(e, law, first, second, p, all, o)
-                    | four_pairs!(e, law, first, second, p + 4, all, o.add(8)) << 4
-            } else {
-                let m = |p: usize| first_lanes(first.len().saturating_sub(p).min(4));
-                four_pairs!(e, law, first, second, p, m(p), o)
-                    | four_pairs!(e, law, first, second, p + 4, m(p + 4), o.add(8)) << 4
-            }
-        };
-        *near = bits as u8;
+    let (o, nb) = (out.as_mut_ptr(), near.as_mut_ptr());
+    let all = _mm_set1_epi32(-1);
+    for k in 0..full {
+        let (p, o) = (p0 + 8 * k, o.wrapping_add(16 * k));
+        // SAFETY: block `k` of `out` and `near` is in them (`k <
+        // near.len()`, `out` 16 values a block); its pairs `p .. p + 8` are
+        // in the slices.
+        unsafe {
+            let bits = four_pairs!(e, law, first, second, p, all, o)
+                | four_pairs!(e, law, first, second, p + 4, all, o.add(8)) << 4;
+            *nb.add(k) = bits as u8;
+        }
+    }
+    for k in full..near.len() {
+        let (p, o) = (p0 + 8 * k, o.wrapping_add(16 * k));
+        let m = |p: usize| first_lanes(first.len().saturating_sub(p).min(4));
+        // SAFETY: as above, the masks covering the pairs in the slices.
+        unsafe {
+            let bits = four_pairs!(e, law, first, second, p, m(p), o)
+                | four_pairs!(e, law, first, second, p + 4, m(p + 4), o.add(8)) << 4;
+            *nb.add(k) = bits as u8;
+        }
     }
 }
 
@@ -231,7 +264,7 @@ fn per_lane(fx: __m256d, fy: __m256d, f: impl Fn(usize, DVec2) -> DVec2) -> (__m
 /// `e.vel`.
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn add_friction(
+unsafe fn add_friction<const LOADS: bool>(
     e: &Eight,
     mu: __m256d,
     mask: __m256d,
@@ -245,7 +278,7 @@ unsafe fn add_friction(
         return;
     }
     // SAFETY: by the caller's contract.
-    let (vxj, vyj) = unsafe { fetch_xy(e.fetch, e.vel.as_ptr(), narrow(rub), j) };
+    let (vxj, vyj) = unsafe { fetch_xy(fetching(LOADS), e.vel.as_ptr(), narrow(rub), j) };
     let (ux, uy) = (_mm256_sub_pd(vxi, vxj), _mm256_sub_pd(vyi, vyj));
     let dot = _mm256_add_pd(_mm256_mul_pd(ux, tx), _mm256_mul_pd(uy, ty));
     let c = _mm256_mul_pd(neg(mu), dot);
@@ -265,7 +298,7 @@ unsafe fn add_friction(
 /// step, with `near` padded by three bytes.
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn half_contacts(
+unsafe fn half_contacts<const LOADS: bool>(
     e: &Eight,
     sw: Switches,
     h: &Half,
@@ -283,10 +316,19 @@ unsafe fn half_contacts(
     unsafe {
         let zero = _mm256_setzero_pd();
         let izero = _mm_setzero_si128();
-        let row_law = _mm_mullo_epi32(ti, _mm_set1_epi32(e.nt as i32));
         let partner_bit = _mm_set1_epi32(PARTNER as i32);
         let sign = _mm256_set1_pd(-0.0);
-        let (mut fcx, mut fcy, mut own) = (zero, zero, 0);
+        let (mut fcx, mut fcy) = (zero, zero);
+        // The lanes whose rows hold beads of their own ring (rare): from
+        // the list's flags, four bytes of 0 or 1.
+        let flags = (h.list.same_ring().as_ptr().add(i0) as *const u32).read_unaligned();
+        let own = if flags == 0 {
+            0
+        } else {
+            (0..4)
+                .filter(|&l| flags >> (8 * l) & 1 != 0)
+                .fold(0, |b, l| b | 1 << l)
+        };
         // The group's rows of eight up to the four beads' longest row (the
         // rest hold no entry of theirs).
         let count = _mm_loadu_si128(e.count.as_ptr().add(i0) as *const __m128i);
@@ -316,10 +358,8 @@ unsafe fn half_contacts(
                 row = row.wrapping_add(8);
                 // `SAME_RING` and `NO_ENTRY` have the sign bit; pairs not.
                 let pair = _mm_cmpgt_epi32(en, all);
-                let invalid = _mm_cmpeq_epi32(en, all);
-                own |= bits32(_mm_andnot_si128(invalid, en));
                 let p = _mm_blendv_epi8(no_force, _mm_and_si128(en, index), pair);
-                let (cx, cy) = fetch_xy(e.fetch, h.force.as_ptr(), all, p);
+                let (cx, cy) = fetch_xy(fetching(LOADS), h.force.as_ptr(), all, p);
                 let flip = _mm256_castsi256_pd(_mm256_and_si256(
                     _mm256_slli_epi64::<33>(_mm256_cvtepu32_epi64(en)),
                     _mm256_castpd_si256(sign),
@@ -336,21 +376,20 @@ unsafe fn half_contacts(
             // `SAME_RING` is the sign bit (which `NO_ENTRY` has too).
             const { assert!(SAME_RING == 1 << 31) };
             let same = _mm_andnot_si128(invalid, _mm_srai_epi32::<31>(en));
-            own |= bits32(same);
             let pair = _mm_andnot_si128(_mm_or_si128(invalid, same), _mm_set1_epi32(-1));
             let partner = _mm_and_si128(
                 pair,
                 _mm_cmpeq_epi32(_mm_and_si128(en, partner_bit), partner_bit),
             );
             let p = _mm_and_si128(en, _mm_set1_epi32(ENTRY_INDEX as i32));
-            let (cx, cy) = fetch_xy(e.fetch, h.force.as_ptr(), pair, p);
+            let (cx, cy) = fetch_xy(fetching(LOADS), h.force.as_ptr(), pair, p);
             let (pair64, flip) = (wide(pair), _mm256_and_pd(wide(partner), sign));
             fcx = select(pair64, fcx, _mm256_add_pd(fcx, _mm256_xor_pd(cx, flip)));
             fcy = select(pair64, fcy, _mm256_add_pd(fcy, _mm256_xor_pd(cy, flip)));
             if sw.friction {
                 // Pairs in range: bit `p % 8` of byte `p / 8`.
                 let bytes = fetch_u32::<1>(
-                    e.fetch,
+                    fetching(LOADS),
                     izero,
                     pair,
                     _mm_srli_epi32::<3>(p),
@@ -364,14 +403,14 @@ unsafe fn half_contacts(
                 }
                 // The partner: the pair's other bead.
                 let j = fetch_u32::<4>(
-                    e.fetch,
+                    fetching(LOADS),
                     izero,
                     _mm_andnot_si128(partner, close),
                     p,
                     second.as_ptr() as *const i32,
                 );
                 let j = fetch_u32::<4>(
-                    e.fetch,
+                    fetching(LOADS),
                     j,
                     _mm_and_si128(close, partner),
                     p,
@@ -379,11 +418,11 @@ unsafe fn half_contacts(
                 );
                 let mu = lookup(&e.friction, wide(close), || {
                     let types = e.bead_type.as_ptr() as *const i32;
-                    let tj = fetch_u32::<4>(e.fetch, izero, close, j, types);
-                    _mm_add_epi32(row_law, tj)
+                    let tj = fetch_u32::<4>(fetching(LOADS), izero, close, j, types);
+                    _mm_add_epi32(_mm_mullo_epi32(ti, _mm_set1_epi32(e.nt as i32)), tj)
                 });
                 let (vi, t) = ((vxi, vyi), (tx, ty));
-                add_friction(e, mu, wide(close), j, vi, t, (&mut fcx, &mut fcy));
+                add_friction::<LOADS>(e, mu, wide(close), j, vi, t, (&mut fcx, &mut fcy));
             }
         }
         ((fcx, fcy), own)
@@ -453,7 +492,7 @@ fn last(v: __m256d) -> f64 {
 /// As [`four`].
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn own_terms(
+unsafe fn own_terms<const LOADS: bool>(
     e: &Eight,
     sw: Switches,
     i0: usize,
@@ -471,8 +510,8 @@ unsafe fn own_terms(
         let next = _mm_loadu_si128(e.next.as_ptr().add(i0) as *const __m128i);
         let ti = _mm_loadu_si128(e.bead_type.as_ptr().add(i0) as *const __m128i);
         let beads = _mm_add_epi32(_mm_set1_epi32(i0 as i32), _mm_setr_epi32(0, 1, 2, 3));
-        let (xp, yp) = neighbours_along(e.fetch, e.pos, i0, -1, prev, beads);
-        let (xn, yn) = neighbours_along(e.fetch, e.pos, i0, 1, next, beads);
+        let (xp, yp) = neighbours_along(fetching(LOADS), e.pos, i0, -1, prev, beads);
+        let (xn, yn) = neighbours_along(fetching(LOADS), e.pos, i0, 1, next, beads);
         // Each bead's type's K, l0 and P: the first bead's, broadcast, where
         // the four share its type (nearly always: a ring is of one type),
         // else lane by lane.
@@ -581,7 +620,7 @@ fn tangent((sx, sy): (__m256d, __m256d)) -> (__m256d, __m256d) {
 #[allow(clippy::too_many_arguments)]
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn with_contacts(
+unsafe fn with_contacts<const LOADS: bool>(
     e: &Eight,
     sw: Switches,
     h: &Half,
@@ -595,7 +634,7 @@ unsafe fn with_contacts(
     unsafe {
         let ti = _mm_loadu_si128(e.bead_type.as_ptr().add(i0) as *const __m128i);
         // Contacts, in row order, from the half list's pair forces.
-        let ((fcx, fcy), own) = half_contacts(e, sw, h, i0, ti, (vxi, vyi), (tx, ty));
+        let ((fcx, fcy), own) = half_contacts::<LOADS>(e, sw, h, i0, ti, (vxi, vyi), (tx, ty));
         if own != 0 {
             (fx, fy) = per_lane(fx, fy, |l, f| {
                 if own & (1 << l) != 0 {
@@ -653,7 +692,7 @@ struct Out {
 /// index a bead index, every type a type index, every cell a ring).
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn four(
+unsafe fn four<const LOADS: bool>(
     e: &Eight,
     sw: Switches,
     h: &Half,
@@ -668,14 +707,14 @@ unsafe fn four(
         } else {
             out.kick
         });
-        let (f, s, next_bond) = own_terms(e, sw, i0, v, carry);
+        let (f, s, next_bond) = own_terms::<LOADS>(e, sw, i0, v, carry);
         let zero = _mm256_setzero_pd();
         let t = if sw.friction {
             tangent(s)
         } else {
             (zero, zero)
         };
-        with_contacts(e, sw, h, i0, f, v, t, out);
+        with_contacts::<LOADS>(e, sw, h, i0, f, v, t, out);
         next_bond
     }
 }
@@ -700,6 +739,27 @@ pub(super) unsafe fn chunk(
     contact: &mut [f64],
     kick: Option<(&mut [f64], f64)>,
 ) -> usize {
+    // SAFETY: by the caller's contract.
+    unsafe {
+        match e.fetch {
+            Fetch::Loads => chunk_by::<true>(e, i0, force, contact, kick),
+            Fetch::Gather => chunk_by::<false>(e, i0, force, contact, kick),
+        }
+    }
+}
+
+/// [`chunk`], fetching by plain loads (`LOADS`) or gathers.
+///
+/// # Safety
+/// As [`chunk`].
+#[target_feature(enable = "avx2")]
+unsafe fn chunk_by<const LOADS: bool>(
+    e: &Eight,
+    i0: usize,
+    force: &mut [f64],
+    contact: &mut [f64],
+    kick: Option<(&mut [f64], f64)>,
+) -> usize {
     let taken = force.len() / 8 * 4;
     let end = i0 + taken;
     assert!(i0.is_multiple_of(4) && force.len() == contact.len());
@@ -716,9 +776,11 @@ pub(super) unsafe fn chunk(
         .half
         .as_ref()
         .expect("the four-lane loop sums the half list's pairs");
-    // Each four's group start and the next (`half_contacts`), and pair
+    // Each four's group start and the next and its own-ring flags
+    // (`half_contacts`), and pair
     // indices that `fetch_xy` takes (below `2^28`).
     assert!(h.list.group_starts().len() > end.div_ceil(8));
+    assert!(h.list.same_ring().len() >= end);
     assert!(h.force.len() <= 1 << 29);
     // Kept as bytes (else the compiler re-derives the flags from `e` in
     // each call).
@@ -750,7 +812,7 @@ pub(super) unsafe fn chunk(
                 },
                 h: h_kick,
             };
-            four(e, sw, h, i0 + k, out, carry)
+            four::<LOADS>(e, sw, h, i0 + k, out, carry)
         };
     }
     taken
