@@ -429,40 +429,63 @@ unsafe fn half_contacts<const LOADS: bool>(
     }
 }
 
-/// `x` and `y` of the beads `idx` (each bead's `prev` or `next`), where most
-/// are the bead `shift` places along the arrays: one contiguous load, and a
-/// fetch for the lanes at ring ends only.
+/// `x` and `y` of the beads `idx` (each bead's `prev`, `shift = −1`, or
+/// `next`, `shift = 1`), where most are the bead `shift` places along the
+/// arrays: the four beads' own `(x, y)` shifted by a lane, the lane shifted
+/// in broadcast from the bead beyond them, and a fetch for the lanes at
+/// ring ends only.
 ///
 /// # Safety
-/// As [`fetch_xy`]; `beads` holds `i0 .. i0 + 4`, all bead indices.
+/// As [`fetch_xy`]; `beads` holds `i0 .. i0 + 4`, all bead indices, and
+/// `(x, y)` their positions.
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn neighbours_along(
+unsafe fn neighbours_along<const SHIFT: i32>(
     how: Fetch,
     v: &[f64],
     i0: usize,
-    shift: isize,
+    (x, y): (__m256d, __m256d),
     idx: __m128i,
     beads: __m128i,
 ) -> (__m256d, __m256d) {
     let all = _mm_set1_epi32(-1);
-    let first = i0 as isize + shift;
-    if first < 0 || (first as usize + 4) * 2 > v.len() {
-        // SAFETY: by the caller's contract.
-        return unsafe { fetch_xy(how, v.as_ptr(), all, idx) };
-    }
-    let along = _mm_add_epi32(beads, _mm_set1_epi32(shift as i32));
+    // The bead shifted in: `i0 − 1` or `i0 + 4`, held to the array (at its
+    // ends the lane is a ring end, which the fetch below replaces).
+    let n = v.len() / 2;
+    let beyond = if SHIFT < 0 {
+        i0.max(1) - 1
+    } else {
+        (i0 + 4).min(n - 1)
+    };
+    // SAFETY: `beyond` is a bead of `v` (which holds `i0 .. i0 + 4`).
+    let (bx, by) = unsafe {
+        (
+            _mm256_broadcast_sd(&*v.as_ptr().add(2 * beyond)),
+            _mm256_broadcast_sd(&*v.as_ptr().add(2 * beyond + 1)),
+        )
+    };
+    let (x, y) = if SHIFT < 0 {
+        // `[b, v0, v1, v2]`.
+        (
+            _mm256_blend_pd::<1>(_mm256_permute4x64_pd::<0b10_01_00_11>(x), bx),
+            _mm256_blend_pd::<1>(_mm256_permute4x64_pd::<0b10_01_00_11>(y), by),
+        )
+    } else {
+        // `[v1, v2, v3, b]`.
+        (
+            _mm256_blend_pd::<8>(_mm256_permute4x64_pd::<0b00_11_10_01>(x), bx),
+            _mm256_blend_pd::<8>(_mm256_permute4x64_pd::<0b00_11_10_01>(y), by),
+        )
+    };
+    let along = _mm_add_epi32(beads, _mm_set1_epi32(SHIFT));
     let odd = _mm_andnot_si128(_mm_cmpeq_epi32(idx, along), all);
-    // SAFETY: beads `first .. first + 4` are in bounds (checked above).
-    unsafe {
-        let (x, y) = load_xy4(v.as_ptr().add(2 * first as usize));
-        if bits32(odd) == 0 {
-            return (x, y);
-        }
-        let (xo, yo) = fetch_xy(how, v.as_ptr(), odd, idx);
-        let odd = wide(odd);
-        (select(odd, x, xo), select(odd, y, yo))
+    if bits32(odd) == 0 {
+        return (x, y);
     }
+    // SAFETY: by the caller's contract.
+    let (xo, yo) = unsafe { fetch_xy(how, v.as_ptr(), odd, idx) };
+    let odd = wide(odd);
+    (select(odd, x, xo), select(odd, y, yo))
 }
 
 /// `[first, v0, v1, v2]`: each lane the lane before it, lane 0 `first`.
@@ -510,8 +533,9 @@ unsafe fn own_terms<const LOADS: bool>(
         let next = _mm_loadu_si128(e.next.as_ptr().add(i0) as *const __m128i);
         let ti = _mm_loadu_si128(e.bead_type.as_ptr().add(i0) as *const __m128i);
         let beads = _mm_add_epi32(_mm_set1_epi32(i0 as i32), _mm_setr_epi32(0, 1, 2, 3));
-        let (xp, yp) = neighbours_along(fetching(LOADS), e.pos, i0, -1, prev, beads);
-        let (xn, yn) = neighbours_along(fetching(LOADS), e.pos, i0, 1, next, beads);
+        let how = fetching(LOADS);
+        let (xp, yp) = neighbours_along::<-1>(how, e.pos, i0, (xi, yi), prev, beads);
+        let (xn, yn) = neighbours_along::<1>(how, e.pos, i0, (xi, yi), next, beads);
         // Each bead's type's K, l0 and P: the first bead's, broadcast, where
         // the four share its type (nearly always: a ring is of one type),
         // else lane by lane.
