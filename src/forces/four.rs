@@ -19,9 +19,7 @@
 //! a lane whose mask is clear keeps its value exactly.
 
 use super::Fetch;
-use super::wide::{
-    Eight, Half, NextBond, PairTable, bending_at, damping_at, noise_at, own_ring, wall_at,
-};
+use super::wide::{Eight, Half, PairTable, bending_at, damping_at, noise_at, own_ring, wall_at};
 use crate::avx2::{
     Images, bits, bits32, fetch_u32, fetch_xy, first_lanes, keep, load_xy4, narrow, neg, select,
     store_xy4, wide,
@@ -488,26 +486,49 @@ unsafe fn neighbours_along<const SHIFT: i32>(
     (select(odd, x, xo), select(odd, y, yo))
 }
 
-/// `[first, v0, v1, v2]`: each lane the lane before it, lane 0 `first`.
+/// `[before3, v0, v1, v2]`: each lane the lane before it, lane 0 lane 3
+/// of `before`.
 #[inline]
 #[target_feature(enable = "avx2")]
-fn shift_in(v: __m256d, first: f64) -> __m256d {
+fn shift_in(v: __m256d, before: __m256d) -> __m256d {
     _mm256_blend_pd::<1>(
         _mm256_permute4x64_pd::<0b10_01_00_11>(v),
-        _mm256_set1_pd(first),
+        _mm256_permute4x64_pd::<0b11_11_11_11>(before),
     )
 }
 
-/// Lane 3 of `v`.
-#[inline]
-#[target_feature(enable = "avx2")]
-fn last(v: __m256d) -> f64 {
-    _mm256_cvtsd_f64(_mm256_permute4x64_pd::<3>(v))
+/// The bonds of four beads to their next (`x`, `y` and length) and the
+/// beads' types, carried in registers to the next four: lane 3's bond is,
+/// negated, the next four's lane 0's bond to its prev where that is lane
+/// 3's bead, of the same type.
+#[derive(Clone, Copy)]
+struct Carried {
+    x: __m256d,
+    y: __m256d,
+    r: __m256d,
+    ty: __m128i,
+}
+
+impl Carried {
+    /// No bond to carry, into the first four: no bead has type `u32::MAX`,
+    /// so each computes its bond to its prev.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn none() -> Self {
+        let zero = _mm256_setzero_pd();
+        Carried {
+            x: zero,
+            y: zero,
+            r: zero,
+            ty: _mm_set1_epi32(-1),
+        }
+    }
 }
 
 /// The terms of the beads `i0 .. i0 + 4` that no other ring's bead enters,
 /// in the term files' order: bonds (each computed once: lane `l` takes the
-/// negation of lane `l − 1`'s bond to its next, lane 0 the one `c` brings), bond damping, pressure, bending and drag, for the velocities
+/// negation of lane `l − 1`'s bond to its next, lane 0 the one `c` brings),
+/// bond damping, pressure, bending and drag, for the velocities
 /// `(vxi, vyi)`. Returns their sum, `s = x_next − x_prev` (friction's
 /// tangent) and the bond to carry to the next four beads.
 ///
@@ -520,8 +541,8 @@ unsafe fn own_terms<const LOADS: bool>(
     sw: Switches,
     i0: usize,
     (vxi, vyi): (__m256d, __m256d),
-    c: NextBond,
-) -> ((__m256d, __m256d), (__m256d, __m256d), NextBond) {
+    c: Carried,
+) -> ((__m256d, __m256d), (__m256d, __m256d), Carried) {
     debug_assert!((i0 + 4) * 2 <= e.pos.len() && e.prev.len() >= i0 + 4);
     debug_assert!(e.next.len() >= i0 + 4 && e.bead_type.len() >= i0 + 4);
     // SAFETY: the contiguous loads are in bounds and the fetched indices
@@ -564,7 +585,7 @@ unsafe fn own_terms<const LOADS: bool>(
         let (bnx, bny) = (_mm256_mul_pd(dnx, sn), _mm256_mul_pd(dny, sn));
         let along = _mm_and_si128(
             _mm_cmpeq_epi32(prev, _mm_sub_epi32(beads, _mm_set1_epi32(1))),
-            _mm_cmpeq_epi32(ti, _mm_alignr_epi8::<12>(ti, _mm_set1_epi32(c.ty as i32))),
+            _mm_cmpeq_epi32(ti, _mm_alignr_epi8::<12>(ti, c.ty)),
         );
         let (mut bpx, mut bpy, mut rp) = (
             neg(shift_in(bnx, c.x)),
@@ -587,11 +608,11 @@ unsafe fn own_terms<const LOADS: bool>(
         let n_ok = _mm256_cmp_pd::<_CMP_NEQ_UQ>(rn, zero);
         let mut fx = _mm256_add_pd(keep(p_ok, bpx), keep(n_ok, bnx));
         let mut fy = _mm256_add_pd(keep(p_ok, bpy), keep(n_ok, bny));
-        let next_bond = NextBond {
-            x: last(bnx),
-            y: last(bny),
-            r: last(rn),
-            ty: _mm_extract_epi32::<3>(ti) as u32,
+        let next_bond = Carried {
+            x: bnx,
+            y: bny,
+            r: rn,
+            ty: ti,
         };
 
         if sw.damping {
@@ -722,8 +743,8 @@ unsafe fn four<const LOADS: bool>(
     h: &Half,
     i0: usize,
     out: Out,
-    carry: NextBond,
-) -> NextBond {
+    carry: Carried,
+) -> Carried {
     // SAFETY: by the caller's contract.
     unsafe {
         let v = load_xy4(if out.kick.is_null() {
@@ -814,14 +835,7 @@ unsafe fn chunk_by<const LOADS: bool>(
         Some((v, h)) => (v.as_mut_ptr(), h),
         None => (std::ptr::null_mut(), 0.0),
     };
-    // No bond to carry into the first four (no bead has type `u32::MAX`,
-    // so each computes its bond to its prev).
-    let mut carry = NextBond {
-        x: 0.0,
-        y: 0.0,
-        r: 0.0,
-        ty: u32::MAX,
-    };
+    let mut carry = Carried::none();
     for k in (0..taken).step_by(4) {
         // SAFETY: the bounds are asserted above (bead `i0 + k` is value
         // `2k` of the chunk's slices); the rest by the caller's contract.
