@@ -95,15 +95,30 @@ pub(crate) fn split(a: __m256d, b: __m256d) -> (__m256d, __m256d) {
     (_mm256_unpacklo_pd(lo, hi), _mm256_unpackhi_pd(lo, hi))
 }
 
-/// The inverse of [`split`].
+/// The inverse of [`split`]: two in-lane unpacks and two lane swaps. The
+/// swaps are written in assembly: left to itself, LLVM recombines the four
+/// shuffles into four `vpermpd`, a blend and a `vshufpd`, and Zen 3 runs
+/// `vpermpd` and `vperm2f128` on one pipe only (where the square roots and
+/// divisions also run), so that was twice the pipe's work
+/// (`bench/machine/mca.sh`).
 #[inline]
 #[target_feature(enable = "avx2")]
 pub(crate) fn join(x: __m256d, y: __m256d) -> (__m256d, __m256d) {
     let (lo, hi) = (_mm256_unpacklo_pd(x, y), _mm256_unpackhi_pd(x, y));
-    (
-        _mm256_permute2f128_pd::<0x20>(lo, hi),
-        _mm256_permute2f128_pd::<0x31>(lo, hi),
-    )
+    let (a, b): (__m256d, __m256d);
+    // SAFETY: register-only shuffles (AVX, which `avx2` implies).
+    unsafe {
+        std::arch::asm!(
+            "vperm2f128 {a}, {lo}, {hi}, 0x20",
+            "vperm2f128 {b}, {lo}, {hi}, 0x31",
+            a = out(ymm_reg) a,
+            b = out(ymm_reg) b,
+            lo = in(ymm_reg) lo,
+            hi = in(ymm_reg) hi,
+            options(pure, nomem, nostack, preserves_flags),
+        );
+    }
+    (a, b)
 }
 
 /// `x` and `y` of four consecutive beads from `p` (`[x, y, …]`).
