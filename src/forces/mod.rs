@@ -771,7 +771,13 @@ mod tests {
         walls.mechanics.bond_damping = 0.5;
         walls.mechanics.noise_temperature = 1e-5;
         let mut walls = Simulation::new(walls).unwrap();
-        for sim in [&mut mixture, &mut open, &mut walls] {
+        // Rings of 30 beads: four-bead groups that straddle two rings, of
+        // either type (each lane its own type's parameters, the bond
+        // carried from the group before dropped at a ring's first bead).
+        let mut odd = Scenario::default();
+        odd.mechanics.beads_per_cell = 30;
+        let mut odd = crate::bench::growing_tissue(&odd, 3000, 7).unwrap();
+        for sim in [&mut mixture, &mut open, &mut walls, &mut odd] {
             for _ in 0..300 {
                 sim.step().unwrap();
             }
@@ -828,6 +834,7 @@ mod tests {
         } else if crate::avx2::available() {
             assert_eq!(loop_of(&mixture), ForceLoop::Four);
             assert_eq!(loop_of(&rubbing), ForceLoop::Four);
+            assert_eq!(loop_of(&odd), ForceLoop::Four);
             assert_eq!(loop_of(&three), ForceLoop::Bead);
         }
         for sim in [
@@ -840,6 +847,7 @@ mod tests {
             &flat,
             &rubbing,
             &alike,
+            &odd,
         ] {
             assert_lanes_agree(sim);
         }
