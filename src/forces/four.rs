@@ -731,10 +731,13 @@ struct Out {
 /// # Safety
 /// As [`chunk`], which checks the bounds once for all its calls: the CPU
 /// must have AVX2; `i0` must be a multiple of 4 and the beads `i0 .. i0 +
-/// 4` in every per-bead slice of `e` (`pos`, and `vel` unless `out.kick`
-/// holds the velocities); `out`'s pointers must be writable for 8 values;
-/// `h` is `e.half`; the topology and the rows must be consistent (every
-/// index a bead index, every type a type index, every cell a ring).
+/// 4` in every per-bead slice of `e` (`pos`, `prev`, `next`, `bead_type`,
+/// `count`, and `vel` unless `out.kick` holds the velocities) and of `h`'s
+/// list (`same_ring`; their group's start and the next in
+/// `group_starts`); `out`'s pointers must be writable for 8 values; `h` is
+/// `e.half`, its pair indices below `2^28`; the topology and the rows must
+/// be consistent (every index a bead index, every type a type index, every
+/// cell a ring).
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn four<const LOADS: bool>(
@@ -821,9 +824,9 @@ unsafe fn chunk_by<const LOADS: bool>(
         .half
         .as_ref()
         .expect("the four-lane loop sums the half list's pairs");
-    // Each four's group start and the next and its own-ring flags
-    // (`half_contacts`), and pair
-    // indices that `fetch_xy` takes (below `2^28`).
+    // What `half_contacts` reads of the list for each four (its group's
+    // start and the next, its own-ring flags), and pair indices that
+    // `fetch_xy` takes (below `2^28`).
     assert!(h.list.group_starts().len() > end.div_ceil(8));
     assert!(h.list.same_ring().len() >= end);
     assert!(h.force.len() <= 1 << 29);
