@@ -26,12 +26,13 @@ if [ -z "$mca" ]; then
 fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+# The function's address range (checked first), then each of its instructions'
+# execution counts.
+read -r start size < <(nm -S -C "$bin" | awk -v f="$fn" '{n=$0; sub(/^[^ ]+ [^ ]+ [^ ]+ /, "", n)} n == f {print $1, $2; exit}') || true
+[ -n "${start:-}" ] || { echo "no function $fn in $bin (nm -C lists the names)" >&2; exit 1; }
 CEDEM_FETCH=loads valgrind --tool=callgrind --dump-instr=yes --callgrind-out-file="$work/cg" \
     "$bin" bench --beads "${BEADS:-10000}" --steps 40 --threads 1 \
     --scenario "${SCENARIO:-bench/lammps/no-adhesion.toml}" --quiet > /dev/null 2>&1
-# The function's address range, and each of its instructions' execution counts.
-read -r start size < <(nm -S -C "$bin" | awk -v f="$fn" '{n=$0; sub(/^[^ ]+ [^ ]+ [^ ]+ /, "", n)} n == f {print $1, $2; exit}')
-[ -n "${start:-}" ] || { echo "no function $fn in $bin" >&2; exit 1; }
 objdump -d --no-show-raw-insn --start-address=0x"$start" \
     --stop-address=$(printf '0x%x' $((0x$start + 0x$size))) "$bin" > "$work/dis"
 python3 - "$work/cg" "$fn" "$work/dis" "$rank" > "$work/block.s" <<'PY'

@@ -384,44 +384,43 @@ unsafe fn half_contacts<const LOADS: bool>(
             let (pair64, flip) = (wide(pair), _mm256_and_pd(wide(partner), sign));
             fcx = select(pair64, fcx, _mm256_add_pd(fcx, _mm256_xor_pd(cx, flip)));
             fcy = select(pair64, fcy, _mm256_add_pd(fcy, _mm256_xor_pd(cy, flip)));
-            if sw.friction {
-                // Pairs in range: bit `p % 8` of byte `p / 8`.
-                let bytes = fetch_u32::<1>(
-                    fetching(LOADS),
-                    izero,
-                    pair,
-                    _mm_srli_epi32::<3>(p),
-                    h.near.as_ptr() as *const i32,
-                );
-                let bit = _mm_srlv_epi32(bytes, _mm_and_si128(p, _mm_set1_epi32(7)));
-                let one = _mm_set1_epi32(1);
-                let close = _mm_and_si128(pair, _mm_cmpeq_epi32(_mm_and_si128(bit, one), one));
-                if bits32(close) == 0 {
-                    continue;
-                }
-                // The partner: the pair's other bead.
-                let j = fetch_u32::<4>(
-                    fetching(LOADS),
-                    izero,
-                    _mm_andnot_si128(partner, close),
-                    p,
-                    second.as_ptr() as *const i32,
-                );
-                let j = fetch_u32::<4>(
-                    fetching(LOADS),
-                    j,
-                    _mm_and_si128(close, partner),
-                    p,
-                    first.as_ptr() as *const i32,
-                );
-                let mu = lookup(&e.friction, wide(close), || {
-                    let types = e.bead_type.as_ptr() as *const i32;
-                    let tj = fetch_u32::<4>(fetching(LOADS), izero, close, j, types);
-                    _mm_add_epi32(_mm_mullo_epi32(ti, _mm_set1_epi32(e.nt as i32)), tj)
-                });
-                let (vi, t) = ((vxi, vyi), (tx, ty));
-                add_friction::<LOADS>(e, mu, wide(close), j, vi, t, (&mut fcx, &mut fcy));
+            // Friction (this loop runs only with it), after each pair in
+            // range: bit `p % 8` of byte `p / 8`.
+            let bytes = fetch_u32::<1>(
+                fetching(LOADS),
+                izero,
+                pair,
+                _mm_srli_epi32::<3>(p),
+                h.near.as_ptr() as *const i32,
+            );
+            let bit = _mm_srlv_epi32(bytes, _mm_and_si128(p, _mm_set1_epi32(7)));
+            let one = _mm_set1_epi32(1);
+            let close = _mm_and_si128(pair, _mm_cmpeq_epi32(_mm_and_si128(bit, one), one));
+            if bits32(close) == 0 {
+                continue;
             }
+            // The partner: the pair's other bead.
+            let j = fetch_u32::<4>(
+                fetching(LOADS),
+                izero,
+                _mm_andnot_si128(partner, close),
+                p,
+                second.as_ptr() as *const i32,
+            );
+            let j = fetch_u32::<4>(
+                fetching(LOADS),
+                j,
+                _mm_and_si128(close, partner),
+                p,
+                first.as_ptr() as *const i32,
+            );
+            let mu = lookup(&e.friction, wide(close), || {
+                let types = e.bead_type.as_ptr() as *const i32;
+                let tj = fetch_u32::<4>(fetching(LOADS), izero, close, j, types);
+                _mm_add_epi32(_mm_mullo_epi32(ti, _mm_set1_epi32(e.nt as i32)), tj)
+            });
+            let (vi, t) = ((vxi, vyi), (tx, ty));
+            add_friction::<LOADS>(e, mu, wide(close), j, vi, t, (&mut fcx, &mut fcy));
         }
         ((fcx, fcy), own)
     }
@@ -657,8 +656,9 @@ fn tangent((sx, sy): (__m256d, __m256d)) -> (__m256d, __m256d) {
 
 /// The rest of [`four`] after [`own_terms`]' sum `(fx, fy)`: the contacts
 /// (with friction along `(tx, ty)`), the same-ring repulsion, walls and
-/// noise; stores the forces, the contact forces and (with `kick`) the
-/// kicked velocities at `out`'s pointers.
+/// noise, for the beads `i0 ..` of types `ti`; stores the forces, the
+/// contact forces and (with `kick`) the kicked velocities at `out`'s
+/// pointers.
 ///
 /// # Safety
 /// As [`four`]; `h` is `e.half`.
@@ -669,7 +669,7 @@ unsafe fn with_contacts<const LOADS: bool>(
     e: &Eight,
     sw: Switches,
     h: &Half,
-    i0: usize,
+    (i0, ti): (usize, __m128i),
     (mut fx, mut fy): (__m256d, __m256d),
     (vxi, vyi): (__m256d, __m256d),
     (tx, ty): (__m256d, __m256d),
@@ -677,7 +677,6 @@ unsafe fn with_contacts<const LOADS: bool>(
 ) {
     // SAFETY: by the caller's contract.
     unsafe {
-        let ti = _mm_loadu_si128(e.bead_type.as_ptr().add(i0) as *const __m128i);
         // Contacts, in row order, from the half list's pair forces.
         let ((fcx, fcy), own) = half_contacts::<LOADS>(e, sw, h, i0, ti, (vxi, vyi), (tx, ty));
         if own != 0 {
@@ -762,7 +761,9 @@ unsafe fn four<const LOADS: bool>(
         } else {
             (zero, zero)
         };
-        with_contacts::<LOADS>(e, sw, h, i0, f, v, t, out);
+        // The four's types, as `own_terms` loaded them.
+        let ti = next_bond.ty;
+        with_contacts::<LOADS>(e, sw, h, (i0, ti), f, v, t, out);
         next_bond
     }
 }
