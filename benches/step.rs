@@ -1,10 +1,11 @@
 //! `cargo bench`: one time step of a confluent tissue (the `cedem bench`
 //! configuration) at 10⁴ beads, with all terms and with friction and
-//! pressure off. Throughput is reported in beads (bead-steps per second).
+//! pressure off, the contact forces skipped as between frames. Throughput is
+//! reported in beads (bead-steps per second).
 
 use cedem::bench::confluent_tissue;
 use cedem::config::Scenario;
-use cedem::forces::Terms;
+use cedem::forces::{Contacts, Terms};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
 fn step(c: &mut Criterion) {
@@ -19,7 +20,9 @@ fn step(c: &mut Criterion) {
         let mut sim = confluent_tissue(&Scenario::default(), 10_000, 1);
         sim.set_terms(terms);
         group.throughput(Throughput::Elements(sim.tissue.n_beads() as u64));
-        group.bench_function(name, |b| b.iter(|| sim.step().expect("stable")));
+        group.bench_function(name, |b| {
+            b.iter(|| sim.step_with(Contacts::Skip).expect("stable"))
+        });
     }
     group.finish();
 }

@@ -5,6 +5,7 @@
 //! (the physics a LAMMPS script can express).
 
 use crate::config::Scenario;
+use crate::forces::Contacts;
 use crate::geometry;
 use crate::initial::rest_radius;
 use crate::model::Model;
@@ -119,8 +120,10 @@ impl Growth {
     }
 }
 
-/// Times `steps` steps of a tissue with division on.
-pub fn time_growth(sim: &mut Simulation, steps: u64) -> Result<Growth, String> {
+/// Times `steps` steps of a tissue with division on, recording the contact
+/// forces or not (`contacts`: a run records them only before its frames and
+/// checkpoints).
+pub fn time_growth(sim: &mut Simulation, steps: u64, contacts: Contacts) -> Result<Growth, String> {
     let start = sim.tissue.n_beads();
     let (div0, reb0) = (sim.stats.divisions, sim.neighbours.rebuilds);
     let partial0 = sim.neighbours.partial_rebuilds;
@@ -129,7 +132,7 @@ pub fn time_growth(sim: &mut Simulation, steps: u64) -> Result<Growth, String> {
     let t0 = Instant::now();
     for _ in 0..steps {
         bead_steps += sim.tissue.n_beads() as f64;
-        sim.step().map_err(|e| e.to_string())?;
+        sim.step_with(contacts).map_err(|e| e.to_string())?;
     }
     let seconds = t0.elapsed().as_secs_f64();
     Ok(Growth {
@@ -163,31 +166,33 @@ pub struct InTurns {
 /// turns of `turn` steps, so that both see the same phases of a machine
 /// whose speed drifts (timed one after the other, the ratio moved with the
 /// machine by ±15%). The final bead count comes from a first, untimed pass
-/// of the same growing run: one seed, the same trajectory.
+/// of the same growing run: one seed, the same trajectory. Both record the
+/// contact forces or not as `contacts` says.
 pub fn time_growth_in_turns(
     base: &Scenario,
     beads: usize,
     steps: u64,
     terms: crate::forces::Terms,
     turn: u64,
+    contacts: Contacts,
 ) -> Result<InTurns, String> {
     let mut sizing = growing_tissue(base, beads, 1)?;
     sizing.set_terms(terms);
-    let final_beads = time_growth(&mut sizing, steps)?.beads[1];
+    let final_beads = time_growth(&mut sizing, steps, contacts)?.beads[1];
     drop(sizing);
     let mut fixed = confluent_tissue(base, final_beads, 1);
     fixed.set_terms(terms);
-    time_steps(&mut fixed, 0, warmup_for(steps))?;
+    time_steps(&mut fixed, 0, warmup_for(steps), contacts)?;
     let mut sim = growing_tissue(base, beads, 1)?;
     sim.set_terms(terms);
     // No steps yet: the start of the accumulation.
-    let mut growth = time_growth(&mut sim, 0)?;
+    let mut growth = time_growth(&mut sim, 0, contacts)?;
     let mut fixed_seconds = 0.0;
     let mut done = 0;
     while done < steps {
         let k = turn.max(1).min(steps - done);
-        growth = growth.then(time_growth(&mut sim, k)?);
-        fixed_seconds += time_steps(&mut fixed, k, 0)?.seconds;
+        growth = growth.then(time_growth(&mut sim, k, contacts)?);
+        fixed_seconds += time_steps(&mut fixed, k, 0, contacts)?.seconds;
         done += k;
     }
     let fixed_timing = Timing {
@@ -214,16 +219,18 @@ pub struct Timing {
 
 /// The confluent tissue of about `beads` beads ([`confluent_tissue`], seed 1)
 /// with `terms`, timed over `steps` steps after [`warmup_for`]`(steps)`
-/// untimed ones; the simulation is returned as it ends.
+/// untimed ones, recording the contact forces or not (`contacts`); the
+/// simulation is returned as it ends.
 pub fn time_confluent(
     base: &Scenario,
     beads: usize,
     steps: u64,
     terms: crate::forces::Terms,
+    contacts: Contacts,
 ) -> Result<(Simulation, Timing), String> {
     let mut sim = confluent_tissue(base, beads, 1);
     sim.set_terms(terms);
-    let timing = time_steps(&mut sim, steps, warmup_for(steps))?;
+    let timing = time_steps(&mut sim, steps, warmup_for(steps), contacts)?;
     Ok((sim, timing))
 }
 
@@ -232,15 +239,21 @@ pub fn warmup_for(steps: u64) -> u64 {
     (steps / 10).max(5)
 }
 
-/// Times `steps` steps (after `warmup` untimed ones).
-pub fn time_steps(sim: &mut Simulation, steps: u64, warmup: u64) -> Result<Timing, String> {
+/// Times `steps` steps (after `warmup` untimed ones), recording the contact
+/// forces or not (`contacts`).
+pub fn time_steps(
+    sim: &mut Simulation,
+    steps: u64,
+    warmup: u64,
+    contacts: Contacts,
+) -> Result<Timing, String> {
     for _ in 0..warmup {
-        sim.step().map_err(|e| e.to_string())?;
+        sim.step_with(contacts).map_err(|e| e.to_string())?;
     }
     let beads = sim.tissue.n_beads() as f64;
     let t0 = Instant::now();
     for _ in 0..steps {
-        sim.step().map_err(|e| e.to_string())?;
+        sim.step_with(contacts).map_err(|e| e.to_string())?;
     }
     let seconds = t0.elapsed().as_secs_f64();
     Ok(Timing {
@@ -288,7 +301,7 @@ mod tests {
     #[test]
     fn the_growing_tissue_grows() {
         let mut sim = growing_tissue(&Scenario::default(), 3000, 1).unwrap();
-        let g = time_growth(&mut sim, 1000).unwrap();
+        let g = time_growth(&mut sim, 1000, Contacts::Skip).unwrap();
         assert!(g.divisions > 10, "{g:?}");
         assert!(g.beads[1] > g.beads[0], "{g:?}");
         assert_eq!(sim.tissue.n_beads(), g.beads[1]);

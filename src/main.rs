@@ -94,6 +94,12 @@ enum Command {
         /// same bits every way.
         #[arg(long, default_value = "fastest", value_parser = ["fastest", "gathers", "loads"])]
         fetch: String,
+        /// Record the contact forces every step. A run records them only on
+        /// the steps before its frames and checkpoints, which read them, and
+        /// so does the benchmark by default; this times the step as it is
+        /// before a frame (the same forces and motion either way).
+        #[arg(long)]
+        record_contacts: bool,
     },
     /// Export the benchmark tissue of about N beads for LAMMPS (data file,
     /// input script, contact table) with cedem's forces at step 0.
@@ -215,6 +221,7 @@ fn main() -> ExitCode {
             growing,
             scalar,
             fetch,
+            record_contacts,
         } => {
             let base = match base_scenario(scenario.as_deref()) {
                 Ok(s) => s,
@@ -229,10 +236,15 @@ fn main() -> ExitCode {
                 },
                 ..Default::default()
             };
-            let run = if growing {
-                bench_growing(&base, beads, steps, threads, terms)
+            let contacts = if record_contacts {
+                cedem::forces::Contacts::Record
             } else {
-                bench(&base, beads, steps, threads, terms)
+                cedem::forces::Contacts::Skip
+            };
+            let run = if growing {
+                bench_growing(&base, beads, steps, threads, terms, contacts)
+            } else {
+                bench(&base, beads, steps, threads, terms, contacts)
             };
             match run {
                 Ok(line) => {
@@ -623,20 +635,22 @@ fn bench_growing(
     steps: u64,
     threads: usize,
     terms: cedem::forces::Terms,
+    contacts: cedem::forces::Contacts,
 ) -> Result<String, String> {
     use cedem::bench::{time_growth_in_turns, time_steps};
     let pool = runner::pool(threads)?;
     pool.install(|| {
-        let run = time_growth_in_turns(base, beads, steps, terms, TURN)?;
+        let run = time_growth_in_turns(base, beads, steps, terms, TURN, contacts)?;
         let (growth, stat, fixed, mut sim) = (run.growth, run.fixed_timing, run.fixed, run.grown);
         // The grown tissue itself with division off: the same contacts and
         // motion, without the division checks, new rings and re-sorts.
         sim.steps_per_division = u64::MAX;
-        let grown = time_steps(&mut sim, steps / 4, 0)?;
+        let grown = time_steps(&mut sim, steps / 4, 0, contacts)?;
         let line = serde_json::json!({
             "threads": rayon::current_num_threads(),
             "steps": steps,
             "turn": TURN,
+            "contacts": contacts_name(contacts),
             "growing": growth,
             "static": { "beads": fixed.tissue.n_beads(), "bead_steps_per_second": stat.bead_steps_per_second },
             "growing_over_static": growth.bead_steps_per_second / stat.bead_steps_per_second,
@@ -655,6 +669,14 @@ fn bench_growing(
     })
 }
 
+/// How the benchmark's steps treat the contact forces, for its JSON line.
+fn contacts_name(contacts: cedem::forces::Contacts) -> &'static str {
+    match contacts {
+        cedem::forces::Contacts::Record => "recorded every step",
+        cedem::forces::Contacts::Skip => "skipped (as between frames)",
+    }
+}
+
 /// Runs `cedem bench`: all terms, then friction and pressure off.
 fn bench(
     base: &Scenario,
@@ -662,19 +684,21 @@ fn bench(
     steps: u64,
     threads: usize,
     terms: cedem::forces::Terms,
+    contacts: cedem::forces::Contacts,
 ) -> Result<String, String> {
     use cedem::bench::{list_occupancy, peak_rss_bytes, time_confluent, time_steps, warmup_for};
     let pool = runner::pool(threads)?;
     pool.install(|| {
-        let (mut sim, full) = time_confluent(base, beads, steps, terms)?;
+        let (mut sim, full) = time_confluent(base, beads, steps, terms, contacts)?;
         sim.set_terms(terms.without_friction_pressure());
-        let bare = time_steps(&mut sim, steps, warmup_for(steps))?;
+        let bare = time_steps(&mut sim, steps, warmup_for(steps), contacts)?;
         let (entries, in_range) = list_occupancy(&sim);
         let line = serde_json::json!({
             "beads": sim.tissue.n_beads(),
             "cells": sim.n_cells(),
             "steps": steps,
             "threads": rayon::current_num_threads(),
+            "contacts": contacts_name(contacts),
             "seconds": full.seconds,
             "bead_steps_per_second": full.bead_steps_per_second,
             "without_friction_pressure": bare,

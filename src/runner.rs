@@ -4,6 +4,7 @@
 
 use crate::checkpoint::{self, Schedule, Status};
 use crate::config::Scenario;
+use crate::forces::Contacts;
 use crate::measure::{self, Frame};
 use crate::model::Domain;
 use crate::output::gsd::{Trajectory, chain};
@@ -369,6 +370,7 @@ impl<'a> Session<'a> {
     /// Measures the state, appends a frame, a time-series row, the frame's
     /// rows of `cell_frames.csv` and its VTK file.
     fn record(&mut self) -> Result<(), String> {
+        self.contacts_of_this_state();
         let m = &self.sim.scenario.measure;
         let frame = measure::measure(&self.sim.tissue, &self.sim.model, m.coverage_resolution);
         let (tissue, model) = (&self.sim.tissue, &self.sim.model);
@@ -403,6 +405,20 @@ impl<'a> Session<'a> {
         written.map_err(|e| self.context(e))
     }
 
+    /// Makes sure that the contact forces about to be measured or saved
+    /// are the current state's. `drive` records them on the steps before
+    /// frames and checkpoints, so this does nothing but after a blow-up
+    /// (which `finish` handles itself); a schedule that missed them is a
+    /// bug, caught in debug builds, mended in release ones.
+    fn contacts_of_this_state(&mut self) {
+        debug_assert!(
+            self.sim.contacts_fresh(),
+            "contacts of step {} are stale",
+            self.sim.tissue.step
+        );
+        self.sim.refresh_contacts();
+    }
+
     fn last_frame_confluent(&self) -> bool {
         let threshold = self.sim.scenario.measure.confluence_threshold;
         self.frame.as_ref().is_some_and(|f| f.confluent(threshold))
@@ -412,6 +428,7 @@ impl<'a> Session<'a> {
     /// atomically to `name` in the output directory: the frames a
     /// checkpoint counts are on disk before it is.
     fn checkpoint(&mut self, status: Status, name: &str) -> Result<(), String> {
+        self.contacts_of_this_state();
         if let Err(e) = self.traj().and_then(|t| t.sync()) {
             self.poison();
             return Err(self.context(e));
@@ -443,12 +460,29 @@ impl<'a> Session<'a> {
         let mut outcome = Outcome::Completed;
         let mut last_bar = Instant::now();
         while self.sim.tissue.step < total {
-            if self.opts.stop.load(Ordering::Relaxed) {
+            // A stop saves the state it stops at, so that state needs its
+            // contact forces: when the last step skipped them, one more
+            // step records them.
+            let stopping = self.opts.stop.load(Ordering::Relaxed);
+            if stopping && self.sim.contacts_fresh() {
                 outcome = Outcome::Interrupted;
                 break;
             }
+            // The contact forces are read only by the frames, the
+            // checkpoints and the final outputs: recorded on the steps
+            // before those, skipped on the others.
+            let next = self.sim.tissue.step + 1;
+            let observed = stopping
+                || next.is_multiple_of(per_output)
+                || per_checkpoint.is_some_and(|k| next.is_multiple_of(k))
+                || next >= total;
+            let contacts = if observed {
+                Contacts::Record
+            } else {
+                Contacts::Skip
+            };
             let beads = self.sim.tissue.n_beads() as f64;
-            if let Err(b) = self.sim.step() {
+            if let Err(b) = self.sim.step_with(contacts) {
                 outcome = Outcome::BlewUp(b);
                 break;
             }
@@ -480,6 +514,10 @@ impl<'a> Session<'a> {
             {
                 self.checkpoint(Status::Running, checkpoint::FILE_NAME)?;
                 tracing::debug!("checkpoint at step {step}");
+            }
+            if stopping && step < total {
+                outcome = Outcome::Interrupted;
+                break;
             }
             if bar.is_none() && step >= next_note {
                 next_note += tenth;
@@ -559,6 +597,9 @@ impl<'a> Session<'a> {
             Outcome::Interrupted => self.checkpoint(Status::Interrupted, checkpoint::FILE_NAME)?,
             Outcome::BlewUp(b) => {
                 self.last_good_state();
+                // Without a checkpoint to replay from, the rolled-back
+                // state's contacts may be those of an earlier step.
+                self.sim.refresh_contacts();
                 self.checkpoint(Status::BlewUp, checkpoint::BLOWUP_FILE_NAME)?;
                 b.message.push_str(&format!(
                     " It is saved in {} and as the last frame of trajectory.gsd.",

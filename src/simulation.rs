@@ -2,7 +2,7 @@
 //! division checks and output frames. Knows nothing of files.
 
 use crate::config::{DomainKind, Scenario};
-use crate::forces::{self, PairForces, Terms};
+use crate::forces::{self, Contacts, PairForces, Terms};
 use crate::initial::{self, InitialError};
 use crate::integrator;
 use crate::lifecycle::{self, Events};
@@ -66,6 +66,9 @@ pub struct Simulation {
     pub steps_per_output: u64,
     /// Total steps of the run.
     pub total_steps: u64,
+    /// The step whose force evaluation `tissue.contact` holds (steps with
+    /// [`Contacts::Skip`] leave it as it was).
+    contacts_at: u64,
 }
 
 /// Number of steps of `dt` in `interval` (at least 1).
@@ -92,6 +95,7 @@ impl Simulation {
     fn assemble(scenario: Scenario, model: Model, tissue: Tissue, stats: Stats) -> Simulation {
         let dt = scenario.run.dt;
         let rule = Self::rule_for(&scenario, &model);
+        let tissue_step = tissue.step;
         Simulation {
             steps_per_division: steps_in(scenario.division.interval, dt),
             steps_per_output: steps_in(scenario.run.output_interval, dt),
@@ -104,6 +108,10 @@ impl Simulation {
             stats,
             rule,
             pairs: PairForces::default(),
+            // A checkpoint's contacts are those of its state (the runner
+            // records them before it saves); a new state's come from
+            // `refresh`.
+            contacts_at: tissue_step,
         }
     }
 
@@ -168,6 +176,40 @@ impl Simulation {
             self.terms,
             &mut self.pairs,
         );
+        self.contacts_at = self.tissue.step;
+    }
+
+    /// Whether `tissue.contact` holds the contact forces of the current
+    /// state (of the last step's force evaluation).
+    pub fn contacts_fresh(&self) -> bool {
+        self.contacts_at == self.tissue.step
+    }
+
+    /// Computes the contact forces of the current state into
+    /// `tissue.contact` when the last step skipped them, leaving positions,
+    /// velocities and forces as they are. The velocity terms read the
+    /// half-step velocities that the step read, recovered from the
+    /// full-step ones as `v − h F` (exact up to rounding): the only state
+    /// that needs this is the one a blow-up rolled back to without a
+    /// checkpoint to replay from, which is itself exact up to rounding.
+    pub fn refresh_contacts(&mut self) {
+        if self.contacts_fresh() {
+            return;
+        }
+        let h = self.model.dt / (2.0 * self.model.bead_mass);
+        let t = &mut self.tissue;
+        let (force, vel) = (t.force.clone(), t.vel.clone());
+        integrator::kick(&mut t.vel, &force, -h);
+        forces::compute(
+            t,
+            &self.model,
+            &self.neighbours,
+            self.scenario.run.seed,
+            self.terms,
+            &mut self.pairs,
+        );
+        (t.force, t.vel) = (force, vel);
+        self.contacts_at = t.step;
     }
 
     fn rebuild_list(&mut self) {
@@ -187,8 +229,18 @@ impl Simulation {
         self.refresh();
     }
 
-    /// One velocity-Verlet step, then a division check when one is due.
+    /// One velocity-Verlet step, then a division check when one is due;
+    /// records the contact forces ([`Simulation::step_with`]).
     pub fn step(&mut self) -> Result<Option<Events>, BlowUp> {
+        self.step_with(Contacts::Record)
+    }
+
+    /// [`Simulation::step`], writing the contact forces into
+    /// `tissue.contact` only with [`Contacts::Record`]: they are read only
+    /// by measurements, outputs and checkpoints, so a run records them on
+    /// the steps before those ([`Simulation::contacts_fresh`]). Positions,
+    /// velocities and forces are the same bits either way.
+    pub fn step_with(&mut self, contacts: Contacts) -> Result<Option<Events>, BlowUp> {
         let dt = self.model.dt;
         let h = dt / (2.0 * self.model.bead_mass);
         let t = &mut self.tissue;
@@ -228,8 +280,12 @@ impl Simulation {
             self.scenario.run.seed,
             self.terms,
             h,
+            contacts,
             &mut self.pairs,
         );
+        if contacts == Contacts::Record {
+            self.contacts_at = t.step;
+        }
         if t.step.is_multiple_of(self.steps_per_division) {
             return Ok(Some(self.division_check()));
         }
@@ -300,5 +356,93 @@ impl Simulation {
                  (stability ratio {ratio:.2}, should be below 1). The last good state is kept."
             ),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec2;
+
+    fn bits(v: &[DVec2]) -> Vec<[u64; 2]> {
+        v.iter().map(|p| [p.x.to_bits(), p.y.to_bits()]).collect()
+    }
+
+    /// A packed lattice just below the division area, with friction
+    /// (velocity coupled: the forces are computed before the kick) and
+    /// noise: many contacts, and divisions within the first steps.
+    fn growing() -> Simulation {
+        let mut base = Scenario::default();
+        base.domain.size = [6.0, 6.0];
+        base.initial.kind = crate::config::InitialKind::ClusterInMatrix;
+        base.initial.inclusion_radius = 1.5;
+        base.initial.area = 0.9;
+        base.contact.friction = 10.0;
+        base.mechanics.noise_temperature = 1e-4;
+        base.division.interval = 0.005;
+        Simulation::new(base).unwrap()
+    }
+
+    #[test]
+    fn skipping_the_contacts_changes_nothing_else_and_recording_catches_up() {
+        let (mut every, mut some) = (growing(), growing());
+        let (mut stale, mut divisions) = (0, 0);
+        for k in 1..=400u64 {
+            let record = k.is_multiple_of(7);
+            let ev = every.step().unwrap();
+            let contacts = if record {
+                Contacts::Record
+            } else {
+                Contacts::Skip
+            };
+            some.step_with(contacts).unwrap();
+            let (a, b) = (&every.tissue, &some.tissue);
+            assert_eq!(bits(&a.pos), bits(&b.pos), "positions, step {k}");
+            assert_eq!(bits(&a.vel), bits(&b.vel), "velocities, step {k}");
+            assert_eq!(bits(&a.force), bits(&b.force), "forces, step {k}");
+            assert!(every.contacts_fresh());
+            // A division refreshes every force, the contacts with them.
+            let divided = ev.is_some_and(|e| e.divisions > 0);
+            divisions += divided as u64;
+            assert_eq!(some.contacts_fresh(), record || divided, "step {k}");
+            if some.contacts_fresh() {
+                assert_eq!(bits(&a.contact), bits(&b.contact), "contacts, step {k}");
+            } else {
+                stale += (bits(&a.contact) != bits(&b.contact)) as u32;
+            }
+        }
+        let n0 = growing().tissue.n_beads();
+        assert!(divisions > 0 && every.tissue.n_beads() > n0);
+        // The skipped steps did leave the array as it was.
+        assert!(stale > 300, "{stale} stale steps");
+    }
+
+    #[test]
+    fn refresh_contacts_recomputes_a_skipped_steps_contacts() {
+        let (mut every, mut some) = (growing(), growing());
+        for _ in 0..23 {
+            every.step().unwrap();
+            some.step_with(Contacts::Skip).unwrap();
+        }
+        assert!(!some.contacts_fresh());
+        let before = some.tissue.clone();
+        some.refresh_contacts();
+        assert!(some.contacts_fresh());
+        let (a, b) = (&every.tissue, &some.tissue);
+        assert_eq!(bits(&b.pos), bits(&before.pos));
+        assert_eq!(bits(&b.vel), bits(&before.vel));
+        assert_eq!(bits(&b.force), bits(&before.force));
+        // The half-step velocities are recovered up to rounding, and with
+        // them the friction.
+        let scale = a.contact.iter().map(|f| f.length()).fold(0.0, f64::max);
+        assert!(scale > 0.0);
+        let worst = a
+            .contact
+            .iter()
+            .zip(&b.contact)
+            .map(|(x, y)| (*x - *y).length())
+            .fold(0.0, f64::max);
+        assert!(worst <= 1e-12 * scale, "{worst} against {scale}");
+        assert_ne!(bits(&before.contact), bits(&b.contact));
     }
 }

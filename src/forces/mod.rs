@@ -198,6 +198,20 @@ pub fn force_loop(model: &Model, nl: &NeighbourList, beads: usize, terms: Terms)
     }
 }
 
+/// Whether a force evaluation writes the contact forces
+/// ([`Tissue::contact`]), which only measurements, outputs and checkpoints
+/// read. The forces and velocities are the same bits either way.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Contacts {
+    /// Write them: the state after this evaluation is measured or saved.
+    Record,
+    /// Leave [`Tissue::contact`] as it was (it then describes an earlier
+    /// evaluation). The lane loops write each chunk's contacts into a
+    /// scratch array on the stack instead, so the step moves 32 bytes per
+    /// bead fewer (the store and its read-for-ownership).
+    Skip,
+}
+
 /// Evaluates every force on every bead into `tissue.force`, and the contact
 /// part (terms 3 and 4 from other cells) into `tissue.contact`. Velocity
 /// terms use `tissue.vel` as it stands (the half-step velocity in the
@@ -211,7 +225,16 @@ pub fn compute(
     terms: Terms,
     pairs: &mut PairForces,
 ) {
-    kernel(tissue, model, nl, seed, terms, None, pairs);
+    kernel(
+        tissue,
+        model,
+        nl,
+        seed,
+        terms,
+        None,
+        Contacts::Record,
+        pairs,
+    );
 }
 
 /// [`compute`], then the closing half kick of velocity Verlet,
@@ -219,7 +242,9 @@ pub fn compute(
 /// friction, no bond damping) the kick is done in the same pass as the
 /// forces; otherwise every force must be computed from the half-step
 /// velocities first. Either way the bits are those of `compute` followed by
-/// [`crate::integrator::kick`].
+/// [`crate::integrator::kick`]. `contacts` says whether `tissue.contact`
+/// is written.
+#[allow(clippy::too_many_arguments)]
 pub fn compute_and_kick(
     tissue: &mut Tissue,
     model: &Model,
@@ -227,13 +252,14 @@ pub fn compute_and_kick(
     seed: u64,
     terms: Terms,
     h: f64,
+    contacts: Contacts,
     pairs: &mut PairForces,
 ) {
     if velocity_coupled(model, terms) {
-        kernel(tissue, model, nl, seed, terms, None, pairs);
+        kernel(tissue, model, nl, seed, terms, None, contacts, pairs);
         crate::integrator::kick(&mut tissue.vel, &tissue.force, h);
     } else {
-        kernel(tissue, model, nl, seed, terms, Some(h), pairs);
+        kernel(tissue, model, nl, seed, terms, Some(h), contacts, pairs);
     }
 }
 
@@ -249,7 +275,8 @@ fn friction_active(model: &Model, terms: Terms) -> bool {
 
 /// The gather loop. With `kick = Some(h)` (only when not
 /// [`velocity_coupled`]) each bead also gets `v += h F` once its force is
-/// known.
+/// known; with [`Contacts::Skip`], `tissue.contact` is left as it was.
+#[allow(clippy::too_many_arguments)]
 fn kernel(
     tissue: &mut Tissue,
     model: &Model,
@@ -257,6 +284,7 @@ fn kernel(
     seed: u64,
     terms: Terms,
     kick: Option<f64>,
+    contacts: Contacts,
     pairs: &mut PairForces,
 ) {
     let Tissue {
@@ -473,6 +501,8 @@ fn kernel(
                 .enumerate()
                 .for_each(|(c, (f_out, c_out))| {
                     let i0 = c * CHUNK;
+                    let mut scratch = None;
+                    let c_out = contacts_into(contacts, c_out, &mut scratch);
                     #[cfg(target_arch = "x86_64")]
                     let k = lane_chunk(&e, how, i0, f_out, c_out, None);
                     #[cfg(not(target_arch = "x86_64"))]
@@ -494,6 +524,8 @@ fn kernel(
                 .enumerate()
                 .for_each(|(c, ((f_out, c_out), v_out))| {
                     let i0 = c * CHUNK;
+                    let mut scratch = None;
+                    let c_out = contacts_into(contacts, c_out, &mut scratch);
                     #[cfg(target_arch = "x86_64")]
                     let k = lane_chunk(&e, how, i0, f_out, c_out, Some((&mut *v_out, h)));
                     #[cfg(not(target_arch = "x86_64"))]
@@ -504,6 +536,22 @@ fn kernel(
                         v_out[k] += f * h;
                     }
                 });
+        }
+    }
+}
+
+/// Where a chunk's contact forces go: `c_out`, or with [`Contacts::Skip`]
+/// a scratch array on the stack (`scratch`), which stays in the L1 cache.
+fn contacts_into<'a>(
+    contacts: Contacts,
+    c_out: &'a mut [DVec2],
+    scratch: &'a mut Option<[DVec2; CHUNK]>,
+) -> &'a mut [DVec2] {
+    match contacts {
+        Contacts::Record => c_out,
+        Contacts::Skip => {
+            let n = c_out.len();
+            &mut scratch.insert([DVec2::ZERO; CHUNK])[..n]
         }
     }
 }
@@ -718,6 +766,7 @@ mod tests {
                     seed,
                     scalar,
                     kick,
+                    Contacts::Record,
                     &mut PairForces::default(),
                 );
                 let mut b = sim.tissue.clone();
@@ -728,8 +777,29 @@ mod tests {
                     seed,
                     terms,
                     kick,
+                    Contacts::Record,
                     &mut PairForces::default(),
                 );
+                // Skipping the contacts changes no force and no velocity,
+                // and leaves the contact array as it was, in both loops.
+                for how in [scalar, terms] {
+                    let mut c = sim.tissue.clone();
+                    c.contact.fill(DVec2::new(1.5, -2.5));
+                    let kept = c.contact.clone();
+                    kernel(
+                        &mut c,
+                        &sim.model,
+                        &sim.neighbours,
+                        seed,
+                        how,
+                        kick,
+                        Contacts::Skip,
+                        &mut PairForces::default(),
+                    );
+                    assert_eq!(c.force, a.force, "forces, skipped, {how:?} {kick:?}");
+                    assert_eq!(c.vel, a.vel, "velocities, skipped, {how:?} {kick:?}");
+                    assert_eq!(c.contact, kept, "contacts kept, {how:?} {kick:?}");
+                }
                 assert!(a.force.iter().any(|f| *f != DVec2::ZERO));
                 assert!(a.contact.iter().any(|f| *f != DVec2::ZERO));
                 let bits = |v: &[DVec2]| -> Vec<[u64; 2]> {
@@ -880,6 +950,7 @@ mod tests {
             seed,
             Terms::default(),
             h,
+            Contacts::Record,
             &mut PairForces::default(),
         );
         assert!(a.vel.iter().any(|v| *v != DVec2::ZERO));
