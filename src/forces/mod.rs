@@ -206,9 +206,9 @@ pub enum Contacts {
     /// Write them: the state after this evaluation is measured or saved.
     Record,
     /// Leave [`Tissue::contact`] as it was (it then describes an earlier
-    /// evaluation). The lane loops write each chunk's contacts into a
-    /// scratch array on the stack instead, so the step moves 32 bytes per
-    /// bead fewer (the store and its read-for-ownership).
+    /// evaluation). The loops write each chunk's contacts into a small
+    /// scratch array of their thread instead, so the step moves 32 bytes
+    /// per bead fewer (the store and its read-for-ownership).
     Skip,
 }
 
@@ -501,16 +501,16 @@ fn kernel(
                 .enumerate()
                 .for_each(|(c, (f_out, c_out))| {
                     let i0 = c * CHUNK;
-                    let mut scratch = None;
-                    let c_out = contacts_into(contacts, c_out, &mut scratch);
-                    #[cfg(target_arch = "x86_64")]
-                    let k = lane_chunk(&e, how, i0, f_out, c_out, None);
-                    #[cfg(not(target_arch = "x86_64"))]
-                    let k = 0;
-                    for k in k..f_out.len() {
-                        let i = i0 + k;
-                        (f_out[k], c_out[k]) = bead(i, vel[i], Some(vel));
-                    }
+                    contacts_into(contacts, c_out, |c_out| {
+                        #[cfg(target_arch = "x86_64")]
+                        let k = lane_chunk(&e, how, i0, f_out, c_out, None);
+                        #[cfg(not(target_arch = "x86_64"))]
+                        let k = 0;
+                        for k in k..f_out.len() {
+                            let i = i0 + k;
+                            (f_out[k], c_out[k]) = bead(i, vel[i], Some(vel));
+                        }
+                    })
                 });
         }
         Some(h) => {
@@ -524,35 +524,41 @@ fn kernel(
                 .enumerate()
                 .for_each(|(c, ((f_out, c_out), v_out))| {
                     let i0 = c * CHUNK;
-                    let mut scratch = None;
-                    let c_out = contacts_into(contacts, c_out, &mut scratch);
-                    #[cfg(target_arch = "x86_64")]
-                    let k = lane_chunk(&e, how, i0, f_out, c_out, Some((&mut *v_out, h)));
-                    #[cfg(not(target_arch = "x86_64"))]
-                    let k = 0;
-                    for k in k..f_out.len() {
-                        let (f, fc) = bead(i0 + k, v_out[k], None);
-                        (f_out[k], c_out[k]) = (f, fc);
-                        v_out[k] += f * h;
-                    }
+                    contacts_into(contacts, c_out, |c_out| {
+                        #[cfg(target_arch = "x86_64")]
+                        let k = lane_chunk(&e, how, i0, f_out, c_out, Some((&mut *v_out, h)));
+                        #[cfg(not(target_arch = "x86_64"))]
+                        let k = 0;
+                        for k in k..f_out.len() {
+                            let (f, fc) = bead(i0 + k, v_out[k], None);
+                            (f_out[k], c_out[k]) = (f, fc);
+                            v_out[k] += f * h;
+                        }
+                    })
                 });
         }
     }
 }
 
-/// Where a chunk's contact forces go: `c_out`, or with [`Contacts::Skip`]
-/// a scratch array on the stack (`scratch`), which stays in the L1 cache.
-fn contacts_into<'a>(
-    contacts: Contacts,
-    c_out: &'a mut [DVec2],
-    scratch: &'a mut Option<[DVec2; CHUNK]>,
-) -> &'a mut [DVec2] {
+thread_local! {
+    /// Each thread's scratch array for the contact forces of the chunks
+    /// that skip them ([`contacts_into`]): allocated on a thread's first
+    /// skipped chunk, then reused, so it stays in the L1 cache and is
+    /// neither zeroed nor allocated again.
+    static SCRATCH: std::cell::RefCell<Vec<DVec2>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// `body` of a chunk, given where its contact forces go: `c_out`, or with
+/// [`Contacts::Skip`] this thread's scratch array.
+fn contacts_into(contacts: Contacts, c_out: &mut [DVec2], body: impl FnOnce(&mut [DVec2])) {
     match contacts {
-        Contacts::Record => c_out,
-        Contacts::Skip => {
-            let n = c_out.len();
-            &mut scratch.insert([DVec2::ZERO; CHUNK])[..n]
-        }
+        Contacts::Record => body(c_out),
+        Contacts::Skip => SCRATCH.with_borrow_mut(|s| {
+            if s.len() < c_out.len() {
+                s.resize(CHUNK.max(c_out.len()), DVec2::ZERO);
+            }
+            body(&mut s[..c_out.len()])
+        }),
     }
 }
 
