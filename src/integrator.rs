@@ -57,6 +57,12 @@ pub struct Drifted {
 /// `x += dt v`, with the largest displacement and whether a bead moved
 /// farther than `sqrt(limit2)` from `reference` (same bits as [`kick`] then
 /// [`drift`]). `reference` of another length counts as moved.
+///
+/// With `closing`, the previous step's closing half kick comes first in
+/// the same pass: `v += h F` twice with the same forces (that step left it
+/// to this one: `forces::Contacts::Skip`), the bits of [`kick`] then
+/// `kick_drift` without it, in one pass over the beads instead of two.
+#[allow(clippy::too_many_arguments)]
 pub fn kick_drift(
     pos: &mut [DVec2],
     vel: &mut [DVec2],
@@ -65,6 +71,7 @@ pub fn kick_drift(
     dt: f64,
     reference: &[DVec2],
     limit2: f64,
+    closing: bool,
 ) -> Drifted {
     let same = reference.len() == pos.len();
     // In chunks, each a plain loop: a closure call per bead through rayon's
@@ -80,6 +87,13 @@ pub fn kick_drift(
             } else {
                 &[]
             };
+            if closing {
+                // The chunk's velocities and forces stay in the L1 cache
+                // for the pass that follows.
+                for (v, f) in v.iter_mut().zip(f) {
+                    *v += *f * h;
+                }
+            }
             let (max_d2, finite, moved) = kick_drift_chunk(x, v, f, reference, h, dt, limit2);
             (if finite { max_d2 } else { f64::NAN }, moved)
         })
@@ -319,13 +333,23 @@ mod tests {
         kick(&mut va, &f, 0.25);
         let want = drift(&mut xa, &va, 0.1);
         let (mut xb, mut vb) = (x0.clone(), v0.clone());
-        let got = kick_drift(&mut xb, &mut vb, &f, 0.25, 0.1, &x0, 0.1);
+        let got = kick_drift(&mut xb, &mut vb, &f, 0.25, 0.1, &x0, 0.1, false);
         assert_eq!((xa, va), (xb.clone(), vb.clone()));
         assert_eq!(got.max_d2, want);
         assert!(got.beyond, "bead 49 moved {} ", (xb[49] - x0[49]).length());
+        // The deferred closing kick first: the bits of two kicks, then the
+        // drift.
+        let (mut xd, mut vd) = (x0.clone(), v0.clone());
+        kick(&mut vd, &f, 0.25);
+        kick(&mut vd, &f, 0.25);
+        let want = drift(&mut xd, &vd, 0.1);
+        let (mut xe, mut ve) = (x0.clone(), v0.clone());
+        let got = kick_drift(&mut xe, &mut ve, &f, 0.25, 0.1, &x0, 0.1, true);
+        assert_eq!((xd, vd), (xe, ve));
+        assert_eq!(got.max_d2, want);
         let (mut xc, mut vc) = (x0.clone(), v0.clone());
-        assert!(!kick_drift(&mut xc, &mut vc, &f, 0.25, 0.1, &x0, 1e9).beyond);
-        assert!(kick_drift(&mut xc, &mut vc, &f, 0.25, 0.1, &x0[1..], 1e9).beyond);
+        assert!(!kick_drift(&mut xc, &mut vc, &f, 0.25, 0.1, &x0, 1e9, false).beyond);
+        assert!(kick_drift(&mut xc, &mut vc, &f, 0.25, 0.1, &x0[1..], 1e9, false).beyond);
     }
 
     #[test]
@@ -339,14 +363,14 @@ mod tests {
             let mut v = vec![DVec2::ZERO; n];
             v[moving] = DVec2::new(0.0, 3.0);
             let mut x = x0.clone();
-            let got = kick_drift(&mut x, &mut v, &f, 0.5, 0.1, &x0, 0.01);
+            let got = kick_drift(&mut x, &mut v, &f, 0.5, 0.1, &x0, 0.01, false);
             assert!(got.beyond, "bead {moving}");
             let d = 3.0f64 * 0.1;
             assert_eq!(got.max_d2.to_bits(), (d * d).to_bits());
             let mut x = x0.clone();
             v[moving].x = f64::NAN;
             assert!(
-                kick_drift(&mut x, &mut v, &f, 0.5, 0.1, &x0, 1e9)
+                kick_drift(&mut x, &mut v, &f, 0.5, 0.1, &x0, 1e9, false)
                     .max_d2
                     .is_nan()
             );

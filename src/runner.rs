@@ -405,18 +405,20 @@ impl<'a> Session<'a> {
         written.map_err(|e| self.context(e))
     }
 
-    /// Makes sure that the contact forces about to be measured or saved
-    /// are the current state's. `drive` records them on the steps before
-    /// frames and checkpoints, so this does nothing but after a blow-up
-    /// (which `finish` handles itself); a schedule that missed them is a
-    /// bug, caught in debug builds, mended in release ones.
+    /// Makes sure that the state about to be measured or saved is a step's
+    /// end with its contact forces. `drive` records them (and so does the
+    /// closing half kick) on the steps before frames and checkpoints, so
+    /// this does nothing but after a blow-up (which `finish` handles
+    /// itself); a schedule that missed them is a bug, caught in debug
+    /// builds, mended in release ones.
     fn contacts_of_this_state(&mut self) {
         debug_assert!(
-            self.sim.contacts_fresh(),
-            "contacts of step {} are stale",
+            self.sim.contacts_fresh() && self.sim.settled(),
+            "step {}: contacts stale or closing kick pending",
             self.sim.tissue.step
         );
         self.sim.refresh_contacts();
+        self.sim.settle();
     }
 
     fn last_frame_confluent(&self) -> bool {

@@ -69,6 +69,10 @@ pub struct Simulation {
     /// The step whose force evaluation `tissue.contact` holds (steps with
     /// [`Contacts::Skip`] leave it as it was).
     contacts_at: u64,
+    /// Whether the last step left its closing half kick to the next one
+    /// ([`Simulation::step_with`]): `tissue.vel` then holds the half-step
+    /// velocities.
+    kick_pending: bool,
 }
 
 /// Number of steps of `dt` in `interval` (at least 1).
@@ -112,6 +116,7 @@ impl Simulation {
             // records them before it saves); a new state's come from
             // `refresh`.
             contacts_at: tissue_step,
+            kick_pending: false,
         }
     }
 
@@ -164,6 +169,7 @@ impl Simulation {
 
     /// After a topology change: rebuild the list and recompute forces.
     fn refresh(&mut self) {
+        self.settle();
         if self.model.domain.kind == DomainKind::Periodic {
             self.tissue.fold_into_box(self.model.domain.size);
         }
@@ -199,7 +205,9 @@ impl Simulation {
         let h = self.model.dt / (2.0 * self.model.bead_mass);
         let t = &mut self.tissue;
         let (force, vel) = (t.force.clone(), t.vel.clone());
-        integrator::kick(&mut t.vel, &force, -h);
+        if !self.kick_pending {
+            integrator::kick(&mut t.vel, &force, -h);
+        }
         forces::compute(
             t,
             &self.model,
@@ -210,6 +218,23 @@ impl Simulation {
         );
         (t.force, t.vel) = (force, vel);
         self.contacts_at = t.step;
+        self.settle();
+    }
+
+    /// Whether the state is a step's end: the last step's closing half kick
+    /// is done (a step with [`Contacts::Skip`] leaves it to the next).
+    pub fn settled(&self) -> bool {
+        !self.kick_pending
+    }
+
+    /// Applies the closing half kick that the last step left to the next
+    /// one, if it did: `tissue.vel` then holds the step's end velocities,
+    /// the bits the step would have given them itself.
+    pub fn settle(&mut self) {
+        if std::mem::take(&mut self.kick_pending) {
+            let h = self.model.dt / (2.0 * self.model.bead_mass);
+            integrator::kick(&mut self.tissue.vel, &self.tissue.force, h);
+        }
     }
 
     fn rebuild_list(&mut self) {
@@ -235,14 +260,21 @@ impl Simulation {
         self.step_with(Contacts::Record)
     }
 
-    /// [`Simulation::step`], writing the contact forces into
-    /// `tissue.contact` only with [`Contacts::Record`]: they are read only
-    /// by measurements, outputs and checkpoints, so a run records them on
-    /// the steps before those ([`Simulation::contacts_fresh`]). Positions,
-    /// velocities and forces are the same bits either way.
+    /// [`Simulation::step`] for a state that nothing reads before the next
+    /// step, with [`Contacts::Skip`]: the contact forces are not written
+    /// into `tissue.contact` (only measurements, outputs and checkpoints
+    /// read them), and unless a division check is due the closing half kick
+    /// waits for the next step, which does it in its opening pass
+    /// ([`integrator::kick_drift`]'s `closing`): the state is then the
+    /// step's positions and forces with the half-step velocities
+    /// ([`Simulation::settled`], [`Simulation::settle`]). A run records on
+    /// the steps before its frames, checkpoints and end
+    /// ([`Simulation::contacts_fresh`]). Positions, velocities and forces
+    /// are the same bits either way.
     pub fn step_with(&mut self, contacts: Contacts) -> Result<Option<Events>, BlowUp> {
         let dt = self.model.dt;
         let h = dt / (2.0 * self.model.bead_mass);
+        let closing = std::mem::take(&mut self.kick_pending);
         let t = &mut self.tissue;
         let moved = integrator::kick_drift(
             &mut t.pos,
@@ -252,10 +284,13 @@ impl Simulation {
             dt,
             self.neighbours.reference(),
             self.neighbours.moved_limit2(),
+            closing,
         );
         let limit = 0.5 * self.model.repulsion_range;
         if moved.max_d2.is_nan() || moved.max_d2 > limit * limit {
-            // Keep the last good state: undo this drift and half kick.
+            // Keep the last good state: undo this drift and half kick (the
+            // deferred closing kick, if any, stays done: the state is the
+            // last step's end).
             integrator::undo_drift(&mut t.pos, &t.vel, dt);
             integrator::kick(&mut t.vel, &t.force, -h);
             return Err(self.blow_up(moved.max_d2.sqrt()));
@@ -273,20 +308,34 @@ impl Simulation {
         let t = &mut self.tissue;
         t.step += 1;
         t.time = t.step as f64 * dt;
-        forces::compute_and_kick(
-            t,
-            &self.model,
-            &self.neighbours,
-            self.scenario.run.seed,
-            self.terms,
-            h,
-            contacts,
-            &mut self.pairs,
-        );
+        let divides = t.step.is_multiple_of(self.steps_per_division);
+        if contacts == Contacts::Skip && !divides {
+            forces::compute_with(
+                t,
+                &self.model,
+                &self.neighbours,
+                self.scenario.run.seed,
+                self.terms,
+                contacts,
+                &mut self.pairs,
+            );
+            self.kick_pending = true;
+        } else {
+            forces::compute_and_kick(
+                t,
+                &self.model,
+                &self.neighbours,
+                self.scenario.run.seed,
+                self.terms,
+                h,
+                contacts,
+                &mut self.pairs,
+            );
+        }
         if contacts == Contacts::Record {
             self.contacts_at = t.step;
         }
-        if t.step.is_multiple_of(self.steps_per_division) {
+        if divides {
             return Ok(Some(self.division_check()));
         }
         Ok(None)
@@ -386,7 +435,7 @@ mod tests {
     #[test]
     fn skipping_the_contacts_changes_nothing_else_and_recording_catches_up() {
         let (mut every, mut some) = (growing(), growing());
-        let (mut stale, mut divisions) = (0, 0);
+        let (mut stale, mut pending, mut divisions) = (0, 0, 0);
         for k in 1..=400u64 {
             let record = k.is_multiple_of(7);
             let ev = every.step().unwrap();
@@ -398,9 +447,23 @@ mod tests {
             some.step_with(contacts).unwrap();
             let (a, b) = (&every.tissue, &some.tissue);
             assert_eq!(bits(&a.pos), bits(&b.pos), "positions, step {k}");
-            assert_eq!(bits(&a.vel), bits(&b.vel), "velocities, step {k}");
             assert_eq!(bits(&a.force), bits(&b.force), "forces, step {k}");
-            assert!(every.contacts_fresh());
+            // The closing kick waits unless the state is recorded or a
+            // division check was due; settling gives the step's bits.
+            let checked = k.is_multiple_of(some.steps_per_division);
+            assert_eq!(some.settled(), record || checked, "step {k}");
+            let mut settled = some.clone();
+            settled.settle();
+            assert_eq!(
+                bits(&a.vel),
+                bits(&settled.tissue.vel),
+                "velocities, step {k}"
+            );
+            if !some.settled() {
+                pending += 1;
+                assert_ne!(bits(&a.vel), bits(&b.vel), "the kick waits, step {k}");
+            }
+            assert!(every.contacts_fresh() && every.settled());
             // A division refreshes every force, the contacts with them.
             let divided = ev.is_some_and(|e| e.divisions > 0);
             divisions += divided as u64;
@@ -413,8 +476,9 @@ mod tests {
         }
         let n0 = growing().tissue.n_beads();
         assert!(divisions > 0 && every.tissue.n_beads() > n0);
-        // The skipped steps did leave the array as it was.
+        // The skipped steps did leave the array as it was, and the kick.
         assert!(stale > 300, "{stale} stale steps");
+        assert!(pending > 250, "{pending} pending kicks");
     }
 
     #[test]
@@ -424,16 +488,34 @@ mod tests {
             every.step().unwrap();
             some.step_with(Contacts::Skip).unwrap();
         }
+        // With the closing kick pending, the half-step velocities are at
+        // hand: the contacts and, settled, the velocities have the bits of
+        // the recorded run.
+        let mut pending = some.clone();
+        assert!(!pending.contacts_fresh() && !pending.settled());
+        pending.refresh_contacts();
+        assert!(pending.contacts_fresh() && pending.settled());
+        let a = &every.tissue;
+        for (what, x, y) in [
+            ("contacts", &a.contact, &pending.tissue.contact),
+            ("positions", &a.pos, &pending.tissue.pos),
+            ("velocities", &a.vel, &pending.tissue.vel),
+            ("forces", &a.force, &pending.tissue.force),
+        ] {
+            assert_eq!(bits(x), bits(y), "{what}");
+        }
+        // Settled first (as after a blow-up's roll-back), the half-step
+        // velocities are recovered up to rounding, and with them the
+        // friction.
+        some.settle();
         assert!(!some.contacts_fresh());
         let before = some.tissue.clone();
         some.refresh_contacts();
         assert!(some.contacts_fresh());
-        let (a, b) = (&every.tissue, &some.tissue);
+        let b = &some.tissue;
         assert_eq!(bits(&b.pos), bits(&before.pos));
         assert_eq!(bits(&b.vel), bits(&before.vel));
         assert_eq!(bits(&b.force), bits(&before.force));
-        // The half-step velocities are recovered up to rounding, and with
-        // them the friction.
         let scale = a.contact.iter().map(|f| f.length()).fold(0.0, f64::max);
         assert!(scale > 0.0);
         let worst = a

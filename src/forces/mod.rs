@@ -225,16 +225,20 @@ pub fn compute(
     terms: Terms,
     pairs: &mut PairForces,
 ) {
-    kernel(
-        tissue,
-        model,
-        nl,
-        seed,
-        terms,
-        None,
-        Contacts::Record,
-        pairs,
-    );
+    compute_with(tissue, model, nl, seed, terms, Contacts::Record, pairs);
+}
+
+/// [`compute`], writing `tissue.contact` only with [`Contacts::Record`].
+pub fn compute_with(
+    tissue: &mut Tissue,
+    model: &Model,
+    nl: &NeighbourList,
+    seed: u64,
+    terms: Terms,
+    contacts: Contacts,
+    pairs: &mut PairForces,
+) {
+    kernel(tissue, model, nl, seed, terms, None, contacts, pairs);
 }
 
 /// [`compute`], then the closing half kick of velocity Verlet,
