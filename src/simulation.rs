@@ -263,7 +263,9 @@ impl Simulation {
     /// [`Simulation::step`] for a state that nothing reads before the next
     /// step, with [`Contacts::Skip`]: the contact forces are not written
     /// into `tissue.contact` (only measurements, outputs and checkpoints
-    /// read them), and unless a division check is due the closing half kick
+    /// read them), and where the forces read other beads' velocities
+    /// ([`forces::velocity_coupled`]: the closing half kick is a pass of
+    /// its own) and no division check is due, the closing half kick
     /// waits for the next step, which does it in its opening pass
     /// ([`integrator::kick_drift`]'s `closing`): the state is then the
     /// step's positions and forces with the half-step velocities
@@ -309,7 +311,11 @@ impl Simulation {
         t.step += 1;
         t.time = t.step as f64 * dt;
         let divides = t.step.is_multiple_of(self.steps_per_division);
-        if contacts == Contacts::Skip && !divides {
+        // Where the forces read other beads' velocities, the closing kick
+        // is a pass of its own: left to the next step's opening pass, it
+        // costs none. Elsewhere it is done in the force loop, bead by bead.
+        let defer = forces::velocity_coupled(&self.model, self.terms);
+        if contacts == Contacts::Skip && !divides && defer {
             forces::compute_with(
                 t,
                 &self.model,

@@ -267,8 +267,10 @@ pub fn compute_and_kick(
     }
 }
 
-/// Whether some bead's force depends on another bead's velocity.
-fn velocity_coupled(model: &Model, terms: Terms) -> bool {
+/// Whether some bead's force depends on another bead's velocity (friction,
+/// bond damping): the closing half kick is then a pass of its own after the
+/// forces ([`compute_and_kick`]).
+pub fn velocity_coupled(model: &Model, terms: Terms) -> bool {
     model.bond_damping != 0.0 || friction_active(model, terms)
 }
 
