@@ -87,14 +87,11 @@ pub fn kick_drift(
             } else {
                 &[]
             };
-            if closing {
-                // The chunk's velocities and forces stay in the L1 cache
-                // for the pass that follows.
-                for (v, f) in v.iter_mut().zip(f) {
-                    *v += *f * h;
-                }
-            }
-            let (max_d2, finite, moved) = kick_drift_chunk(x, v, f, reference, h, dt, limit2);
+            let (max_d2, finite, moved) = if closing {
+                kick_drift_chunk::<true>(x, v, f, reference, h, dt, limit2)
+            } else {
+                kick_drift_chunk::<false>(x, v, f, reference, h, dt, limit2)
+            };
             (if finite { max_d2 } else { f64::NAN }, moved)
         })
         .reduce(
@@ -117,13 +114,14 @@ pub fn kick_drift(
 /// Beads per parallel work item of the passes over all beads.
 const CHUNK: usize = 1024;
 
-/// [`kick_drift`] on one chunk: the largest squared displacement, whether
+/// [`kick_drift`] on one chunk (with `CLOSING`, the deferred closing kick
+/// first): the largest squared displacement, whether
 /// every one was finite, and whether a bead moved farther than
 /// `sqrt(limit2)` from `reference` (not checked when `reference` is empty).
 /// Eight beads at a time with AVX-512 where the CPU has it, else two to a
 /// register with AVX2 (the same IEEE operations per component, so the same
 /// bits).
-fn kick_drift_chunk(
+fn kick_drift_chunk<const CLOSING: bool>(
     x: &mut [DVec2],
     v: &mut [DVec2],
     f: &[DVec2],
@@ -137,15 +135,20 @@ fn kick_drift_chunk(
     #[cfg(target_arch = "x86_64")]
     if crate::avx512::available() {
         // SAFETY: the CPU has AVX-512F (checked just above).
-        (max_d2, finite, moved) = unsafe { wide::kick_drift(x, v, f, reference, h, dt, limit2) };
+        (max_d2, finite, moved) =
+            unsafe { wide::kick_drift::<CLOSING>(x, v, f, reference, h, dt, limit2) };
         start = x.len() / 8 * 8;
     } else if crate::avx2::available() {
         // SAFETY: the CPU has AVX2 (checked just above).
-        (max_d2, finite, moved) = unsafe { four::kick_drift(x, v, f, reference, h, dt, limit2) };
+        (max_d2, finite, moved) =
+            unsafe { four::kick_drift::<CLOSING>(x, v, f, reference, h, dt, limit2) };
         start = x.len() / 2 * 2;
     }
     let check = !reference.is_empty();
     for k in start..x.len() {
+        if CLOSING {
+            v[k] += f[k] * h;
+        }
         v[k] += f[k] * h;
         let d = v[k] * dt;
         x[k] += d;
@@ -176,7 +179,7 @@ mod wide {
     /// # Safety
     /// The CPU must have AVX-512F.
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn kick_drift(
+    pub(super) unsafe fn kick_drift<const CLOSING: bool>(
         x: &mut [DVec2],
         v: &mut [DVec2],
         f: &[DVec2],
@@ -201,10 +204,12 @@ mod wide {
             let (xp, vp) = (x.as_mut_ptr() as *mut f64, v.as_mut_ptr() as *mut f64);
             let (fp, rp) = (f.as_ptr() as *const f64, reference.as_ptr() as *const f64);
             for k in (0..2 * n).step_by(8) {
-                let vk = _mm512_add_pd(
-                    _mm512_loadu_pd(vp.add(k)),
-                    _mm512_mul_pd(_mm512_loadu_pd(fp.add(k)), hv),
-                );
+                // With `CLOSING`, the last step's closing kick first: the
+                // same product twice, the bits of two kicks.
+                let fh = _mm512_mul_pd(_mm512_loadu_pd(fp.add(k)), hv);
+                let v0 = _mm512_loadu_pd(vp.add(k));
+                let v0 = if CLOSING { _mm512_add_pd(v0, fh) } else { v0 };
+                let vk = _mm512_add_pd(v0, fh);
                 _mm512_storeu_pd(vp.add(k), vk);
                 let d = _mm512_mul_pd(vk, dtv);
                 let xk = _mm512_add_pd(_mm512_loadu_pd(xp.add(k)), d);
@@ -239,7 +244,7 @@ mod four {
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn kick_drift(
+    pub(super) unsafe fn kick_drift<const CLOSING: bool>(
         x: &mut [DVec2],
         v: &mut [DVec2],
         f: &[DVec2],
@@ -265,10 +270,12 @@ mod four {
             let (xp, vp) = (x.as_mut_ptr() as *mut f64, v.as_mut_ptr() as *mut f64);
             let (fp, rp) = (f.as_ptr() as *const f64, reference.as_ptr() as *const f64);
             for k in (0..2 * n).step_by(4) {
-                let vk = _mm256_add_pd(
-                    _mm256_loadu_pd(vp.add(k)),
-                    _mm256_mul_pd(_mm256_loadu_pd(fp.add(k)), hv),
-                );
+                // With `CLOSING`, the last step's closing kick first: the
+                // same product twice, the bits of two kicks.
+                let fh = _mm256_mul_pd(_mm256_loadu_pd(fp.add(k)), hv);
+                let v0 = _mm256_loadu_pd(vp.add(k));
+                let v0 = if CLOSING { _mm256_add_pd(v0, fh) } else { v0 };
+                let vk = _mm256_add_pd(v0, fh);
                 _mm256_storeu_pd(vp.add(k), vk);
                 let d = _mm256_mul_pd(vk, dtv);
                 let xk = _mm256_add_pd(_mm256_loadu_pd(xp.add(k)), d);
@@ -324,11 +331,11 @@ mod tests {
 
     #[test]
     fn kick_drift_is_kick_then_drift() {
-        let f: Vec<DVec2> = (0..50)
+        let f: Vec<DVec2> = (0..51)
             .map(|i| DVec2::new(i as f64 * 0.3, -0.1 * i as f64))
             .collect();
-        let x0: Vec<DVec2> = (0..50).map(|i| DVec2::new(0.01 * i as f64, 1.0)).collect();
-        let v0: Vec<DVec2> = (0..50).map(|i| DVec2::new(0.5, 0.02 * i as f64)).collect();
+        let x0: Vec<DVec2> = (0..51).map(|i| DVec2::new(0.01 * i as f64, 1.0)).collect();
+        let v0: Vec<DVec2> = (0..51).map(|i| DVec2::new(0.5, 0.02 * i as f64)).collect();
         let (mut xa, mut va) = (x0.clone(), v0.clone());
         kick(&mut va, &f, 0.25);
         let want = drift(&mut xa, &va, 0.1);
