@@ -794,3 +794,69 @@ fn every_bad_input_gives_status_2_with_file_line_and_key_and_writes_nothing() {
     eprintln!("bad inputs refused: {}", cases.len());
     std::fs::remove_dir_all(&work).unwrap();
 }
+
+/// A stop that lands between frames saves the state it stops at with that
+/// state's contact forces and end-of-step velocities, although the steps
+/// between frames skip the contacts and, with friction, leave their closing
+/// kick to the next step: the checkpoint holds the bits of a run that
+/// records every step (with and without friction).
+#[test]
+fn a_stop_between_frames_saves_the_contacts_and_velocities_of_its_state() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    for scenario in ["scenarios/mixture.toml", "scenarios/mixture-friction.toml"] {
+        let out = scratch("stop-contacts");
+        let s = cedem::config::load_file(
+            &Path::new(ROOT).join(scenario),
+            &[
+                "domain.size=[6.0,6.0]".into(),
+                "initial.count=8".into(),
+                "run.duration=1000".into(),
+                "run.output_interval=500".into(),
+                "run.checkpoint_interval=0".into(),
+            ],
+        )
+        .unwrap();
+        let stop = Arc::new(AtomicBool::new(false));
+        let opts = cedem::runner::RunOptions {
+            out: out.clone(),
+            force: false,
+            threads: 2,
+            progress: false,
+            stop: stop.clone(),
+            vtk: false,
+        };
+        let signal = {
+            let stop = stop.clone();
+            std::thread::spawn(move || {
+                std::thread::sleep(Duration::from_millis(300));
+                stop.store(true, Ordering::Relaxed);
+            })
+        };
+        cedem::runner::run(s, &opts).unwrap();
+        signal.join().unwrap();
+        let ck = checkpoint::read(&out.join(checkpoint::FILE_NAME)).unwrap();
+        assert_eq!(ck.status, Status::Interrupted);
+        let step = ck.tissue.step;
+        assert!(step > 1, "{scenario}: stopped at step {step}");
+        eprintln!("{scenario}: stopped after step {step}");
+        let mut sim = Simulation::new(ck.scenario.clone()).unwrap();
+        while sim.tissue.step < step {
+            sim.step().unwrap();
+        }
+        let bits = |v: &[glam::DVec2]| -> Vec<[u64; 2]> {
+            v.iter().map(|p| [p.x.to_bits(), p.y.to_bits()]).collect()
+        };
+        let (a, b) = (&sim.tissue, &ck.tissue);
+        assert!(a.contact.iter().any(|f| *f != glam::DVec2::ZERO));
+        for (what, x, y) in [
+            ("positions", &a.pos, &b.pos),
+            ("velocities", &a.vel, &b.vel),
+            ("forces", &a.force, &b.force),
+            ("contact forces", &a.contact, &b.contact),
+        ] {
+            assert_eq!(bits(x), bits(y), "{scenario}: {what} after step {step}");
+        }
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+}
