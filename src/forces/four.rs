@@ -56,6 +56,8 @@ struct Switches {
     bending: bool,
     walls: bool,
     noise: bool,
+    /// Store the contact forces ([`Eight::record_contacts`]).
+    record: bool,
 }
 
 impl Switches {
@@ -67,6 +69,7 @@ impl Switches {
             bending: e.bending != 0.0,
             walls: e.walls,
             noise: e.noise.is_some(),
+            record: e.record_contacts,
         }
     }
 }
@@ -700,7 +703,9 @@ unsafe fn with_contacts<const LOADS: bool>(
         }
 
         store_xy4(out.force, fx, fy);
-        store_xy4(out.contact, fcx, fcy);
+        if sw.record {
+            store_xy4(out.contact, fcx, fcy);
+        }
         if !out.kick.is_null() {
             let h = _mm256_set1_pd(out.h);
             store_xy4(

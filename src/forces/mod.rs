@@ -206,9 +206,10 @@ pub enum Contacts {
     /// Write them: the state after this evaluation is measured or saved.
     Record,
     /// Leave [`Tissue::contact`] as it was (it then describes an earlier
-    /// evaluation). The loops write each chunk's contacts into a small
-    /// scratch array of their thread instead, so the step moves 32 bytes
-    /// per bead fewer (the store and its read-for-ownership).
+    /// evaluation). The four-lane loop skips their store; the other loops
+    /// write each chunk's contacts into a small scratch array of their
+    /// thread instead. Either way the step moves 32 bytes per bead fewer
+    /// (the store and its read-for-ownership).
     Skip,
 }
 
@@ -441,6 +442,7 @@ fn kernel(
             cells,
         }),
         fetch: terms.fetching(),
+        record_contacts: contacts == Contacts::Record,
         half: None,
     };
     #[cfg(not(target_arch = "x86_64"))]

@@ -77,6 +77,10 @@ pub(super) struct Eight<'a> {
     /// How scattered values are fetched: gathers or plain loads (the same
     /// values; [`Fetch::fastest`]).
     pub fetch: Fetch,
+    /// Whether the contact forces are wanted ([`super::Contacts::Record`]);
+    /// the four-lane loop then stores them, else it skips their store.
+    /// (The eight-lane loop always stores them, into scratch when unwanted.)
+    pub record_contacts: bool,
     /// The half list and the forces of its pairs ([`pair_forces`]), when
     /// the contacts are summed from them instead of computed per row.
     pub half: Option<Half<'a>>,
