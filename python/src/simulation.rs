@@ -2,6 +2,7 @@
 
 use crate::convert::{array, json_to_py, set_args, str_array, xy_array};
 use crate::{BlowUp, load, pool};
+use cedem::forces::Contacts;
 use cedem::measure::{self, Frame};
 use cedem::model::Model;
 use cedem::simulation::Simulation as Engine;
@@ -58,7 +59,28 @@ impl PySimulation {
                 pool.install(|| {
                     let started = Instant::now();
                     while sim.tissue.step < target {
-                        sim.step()?;
+                        // Python sees the state after the last step, at a
+                        // pause for signals (Ctrl-C leaves it there) and at
+                        // a confluent frame: those steps record the contact
+                        // forces (and end with their closing kick); the
+                        // others skip them, as `cedem run` between frames.
+                        let next = sim.tissue.step + 1;
+                        let pause = started.elapsed() >= SIGNAL_CHECK;
+                        let observed = next >= target
+                            || pause
+                            || (confluence
+                                && *pending
+                                && next.is_multiple_of(sim.steps_per_output));
+                        let contacts = if observed {
+                            Contacts::Record
+                        } else {
+                            Contacts::Skip
+                        };
+                        if let Err(b) = sim.step_with(contacts) {
+                            // The rolled-back state, with its contacts.
+                            sim.refresh_contacts();
+                            return Err(b);
+                        }
                         let step = sim.tissue.step;
                         if confluence && *pending && step.is_multiple_of(sim.steps_per_output) {
                             let m = &sim.scenario.measure;
@@ -69,7 +91,7 @@ impl PySimulation {
                                 return Ok(Stretch::Confluent);
                             }
                         }
-                        if started.elapsed() >= SIGNAL_CHECK {
+                        if pause {
                             return Ok(Stretch::Paused);
                         }
                     }

@@ -192,6 +192,20 @@ def test_same_seed_same_bits_different_seed_differs():
     assert a.checksum() != c.checksum()
 
 
+def test_contact_forces_and_velocities_whatever_the_cut_of_the_steps():
+    # The steps inside one call skip the contact forces and, with friction,
+    # leave their closing kick to the next step; what Python sees after the
+    # call has the bits of one step at a time.
+    for friction in (0.0, 20.0):
+        a, b = small(seed=3, **{"contact.friction": friction}), small(seed=3, **{"contact.friction": friction})
+        a.step(120)
+        for _ in range(120):
+            b.step(1)
+        assert np.any(a.contact_forces() != 0.0)
+        for what in ("positions", "velocities", "forces", "contact_forces"):
+            assert np.array_equal(getattr(a, what)(), getattr(b, what)()), (friction, what)
+
+
 def test_run_goes_to_the_duration_and_on():
     sim = small()
     assert sim.run() == "completed"
@@ -372,6 +386,12 @@ def test_same_bits_as_the_command_line(tmp_path):
     sim = small(seed=11)
     sim.run()
     assert sim.checksum() == cli["checksum"]
+    # The last frame's contact forces (stored as float64), which both sides
+    # record only on the steps whose state is seen.
+    last = cedem.load(out)[-1]
+    assert last.step == cli["steps"]
+    assert np.any(last.contact_forces != 0.0)
+    assert np.array_equal(last.contact_forces, sim.contact_forces())
     mine = sim.summary()
     for key in ("steps", "beads", "cells", "mean_area", "coverage", "divisions", "crossings", "max_bond"):
         assert mine[key] == cli[key], key
