@@ -349,6 +349,8 @@ impl Simulation {
 
     /// Divides and removes cells as due; rebuilds the list if anything changed.
     pub fn division_check(&mut self) -> Events {
+        // The new rings' beads take their velocities from the step's end.
+        self.settle();
         let seed = self.scenario.run.seed;
         let before = self.tissue.n_cells();
         let mut ev =
