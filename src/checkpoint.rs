@@ -388,6 +388,16 @@ pub fn encode(
     schedule: &Schedule,
     timeseries: &str,
 ) -> Result<Vec<u8>, String> {
+    // A resumed run starts from the saved velocities and, if it only
+    // writes its final outputs again, the saved contact forces.
+    if !sim.settled() || !sim.contacts_fresh() {
+        return Err(format!(
+            "cannot write a checkpoint of step {}: its closing half kick is pending or its \
+             contact forces are of an earlier step (Simulation::step records them; \
+             Simulation::refresh_contacts and Simulation::settle catch up)",
+            sim.tissue.step
+        ));
+    }
     let t = &sim.tissue;
     let scenario = toml::to_string(&sim.scenario)
         .map_err(|e| format!("cannot write the scenario into the checkpoint: {e}"))?;

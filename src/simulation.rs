@@ -192,12 +192,14 @@ impl Simulation {
     }
 
     /// Computes the contact forces of the current state into
-    /// `tissue.contact` when the last step skipped them, leaving positions,
-    /// velocities and forces as they are. The velocity terms read the
-    /// half-step velocities that the step read, recovered from the
-    /// full-step ones as `v − h F` (exact up to rounding): the only state
-    /// that needs this is the one a blow-up rolled back to without a
-    /// checkpoint to replay from, which is itself exact up to rounding.
+    /// `tissue.contact` when the last step skipped them, then settles the
+    /// state ([`Simulation::settle`]); positions and forces stay as they
+    /// are. The velocity terms read the half-step velocities that the step
+    /// read: as they stand while the closing kick is pending (the bits the
+    /// step would have recorded), else recovered from the full-step ones as
+    /// `v − h F`, exact up to rounding. That second case is the state a
+    /// blow-up rolled back to without a checkpoint to replay from, itself
+    /// exact up to rounding.
     pub fn refresh_contacts(&mut self) {
         if self.contacts_fresh() {
             return;
@@ -512,12 +514,18 @@ mod tests {
         ] {
             assert_eq!(bits(x), bits(y), "{what}");
         }
+        // Nor can such a state be saved: a checkpoint is a step's end.
+        use crate::checkpoint::{Schedule, Status, encode};
+        let refused = encode(&some, Status::Running, &Schedule::default(), "");
+        assert!(refused.unwrap_err().contains("pending"));
+        assert!(encode(&pending, Status::Running, &Schedule::default(), "").is_ok());
         // Settled first (as after a blow-up's roll-back), the half-step
         // velocities are recovered up to rounding, and with them the
         // friction.
         some.settle();
         assert!(!some.contacts_fresh());
         let before = some.tissue.clone();
+        assert!(encode(&some, Status::Running, &Schedule::default(), "").is_err());
         some.refresh_contacts();
         assert!(some.contacts_fresh());
         let b = &some.tissue;
