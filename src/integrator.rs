@@ -60,7 +60,7 @@ pub struct Drifted {
 ///
 /// With `closing`, the previous step's closing half kick comes first in
 /// the same pass: `v += h F` twice with the same forces (that step left it
-/// to this one: `forces::Contacts::Skip`), the bits of [`kick`] then
+/// to this one: `forces::Kick::UnlessSeparate`), the bits of [`kick`] then
 /// `kick_drift` without it, in one pass over the beads instead of two.
 #[allow(clippy::too_many_arguments)]
 pub fn kick_drift(

@@ -418,7 +418,6 @@ impl<'a> Session<'a> {
             self.sim.tissue.step
         );
         self.sim.refresh_contacts();
-        self.sim.settle();
     }
 
     fn last_frame_confluent(&self) -> bool {

@@ -2,7 +2,7 @@
 //! division checks and output frames. Knows nothing of files.
 
 use crate::config::{DomainKind, Scenario};
-use crate::forces::{self, Contacts, PairForces, Terms};
+use crate::forces::{self, Contacts, Kick, PairForces, Terms};
 use crate::initial::{self, InitialError};
 use crate::integrator;
 use crate::lifecycle::{self, Events};
@@ -191,9 +191,9 @@ impl Simulation {
         self.contacts_at == self.tissue.step
     }
 
-    /// Computes the contact forces of the current state into
-    /// `tissue.contact` when the last step skipped them, then settles the
-    /// state ([`Simulation::settle`]); positions and forces stay as they
+    /// Brings the state to a step's end with its contact forces: when the
+    /// last step skipped them, computes them into `tissue.contact`; then
+    /// settles ([`Simulation::settle`]). Positions and forces stay as they
     /// are. The velocity terms read the half-step velocities that the step
     /// read: as they stand while the closing kick is pending (the bits the
     /// step would have recorded), else recovered from the full-step ones as
@@ -202,6 +202,7 @@ impl Simulation {
     /// exact up to rounding.
     pub fn refresh_contacts(&mut self) {
         if self.contacts_fresh() {
+            self.settle();
             return;
         }
         let h = self.model.dt / (2.0 * self.model.bead_mass);
@@ -265,9 +266,9 @@ impl Simulation {
     /// [`Simulation::step`] for a state that nothing reads before the next
     /// step, with [`Contacts::Skip`]: the contact forces are not written
     /// into `tissue.contact` (only measurements, outputs and checkpoints
-    /// read them), and where the forces read other beads' velocities
-    /// ([`forces::velocity_coupled`]: the closing half kick is a pass of
-    /// its own) and no division check is due, the closing half kick
+    /// read them), and where the forces read other beads' velocities (the
+    /// closing half kick is then a pass of its own: [`Kick::UnlessSeparate`])
+    /// and no division check is due, the closing half kick
     /// waits for the next step, which does it in its opening pass
     /// ([`integrator::kick_drift`]'s `closing`): the state is then the
     /// step's positions and forces with the half-step velocities
@@ -313,33 +314,25 @@ impl Simulation {
         t.step += 1;
         t.time = t.step as f64 * dt;
         let divides = t.step.is_multiple_of(self.steps_per_division);
-        // Where the forces read other beads' velocities, the closing kick
-        // is a pass of its own: left to the next step's opening pass, it
-        // costs none. Elsewhere it is done in the force loop, bead by bead.
-        let defer = forces::velocity_coupled(&self.model, self.terms);
-        if contacts == Contacts::Skip && !divides && defer {
-            forces::compute_with(
-                t,
-                &self.model,
-                &self.neighbours,
-                self.scenario.run.seed,
-                self.terms,
-                contacts,
-                &mut self.pairs,
-            );
-            self.kick_pending = true;
+        // A state that nothing reads before the next step may leave a
+        // closing kick that would be a pass of its own to that step's
+        // opening pass, where it costs none.
+        let kick = if contacts == Contacts::Skip && !divides {
+            Kick::UnlessSeparate
         } else {
-            forces::compute_and_kick(
-                t,
-                &self.model,
-                &self.neighbours,
-                self.scenario.run.seed,
-                self.terms,
-                h,
-                contacts,
-                &mut self.pairs,
-            );
-        }
+            Kick::Now
+        };
+        self.kick_pending = !forces::compute_and_kick(
+            t,
+            &self.model,
+            &self.neighbours,
+            self.scenario.run.seed,
+            self.terms,
+            h,
+            contacts,
+            kick,
+            &mut self.pairs,
+        );
         if contacts == Contacts::Record {
             self.contacts_at = t.step;
         }

@@ -226,20 +226,28 @@ pub fn compute(
     terms: Terms,
     pairs: &mut PairForces,
 ) {
-    compute_with(tissue, model, nl, seed, terms, Contacts::Record, pairs);
+    kernel(
+        tissue,
+        model,
+        nl,
+        seed,
+        terms,
+        None,
+        Contacts::Record,
+        pairs,
+    );
 }
 
-/// [`compute`], writing `tissue.contact` only with [`Contacts::Record`].
-pub fn compute_with(
-    tissue: &mut Tissue,
-    model: &Model,
-    nl: &NeighbourList,
-    seed: u64,
-    terms: Terms,
-    contacts: Contacts,
-    pairs: &mut PairForces,
-) {
-    kernel(tissue, model, nl, seed, terms, None, contacts, pairs);
+/// When [`compute_and_kick`] does the closing half kick.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kick {
+    /// In this evaluation.
+    Now,
+    /// In this evaluation where it is done in the force loop, bead by bead;
+    /// left to the caller where it would be a pass of its own (some force
+    /// reads another bead's velocity), so that the next step's opening pass
+    /// can do it (`integrator::kick_drift`'s `closing`).
+    UnlessSeparate,
 }
 
 /// [`compute`], then the closing half kick of velocity Verlet,
@@ -248,7 +256,8 @@ pub fn compute_with(
 /// forces; otherwise every force must be computed from the half-step
 /// velocities first. Either way the bits are those of `compute` followed by
 /// [`crate::integrator::kick`]. `contacts` says whether `tissue.contact`
-/// is written.
+/// is written, `kick` whether a separate kick pass may be left to the
+/// caller; returns whether the kick was done.
 #[allow(clippy::too_many_arguments)]
 pub fn compute_and_kick(
     tissue: &mut Tissue,
@@ -258,20 +267,25 @@ pub fn compute_and_kick(
     terms: Terms,
     h: f64,
     contacts: Contacts,
+    kick: Kick,
     pairs: &mut PairForces,
-) {
+) -> bool {
     if velocity_coupled(model, terms) {
         kernel(tissue, model, nl, seed, terms, None, contacts, pairs);
+        if kick == Kick::UnlessSeparate {
+            return false;
+        }
         crate::integrator::kick(&mut tissue.vel, &tissue.force, h);
     } else {
         kernel(tissue, model, nl, seed, terms, Some(h), contacts, pairs);
     }
+    true
 }
 
 /// Whether some bead's force depends on another bead's velocity (friction,
 /// bond damping): the closing half kick is then a pass of its own after the
 /// forces ([`compute_and_kick`]).
-pub fn velocity_coupled(model: &Model, terms: Terms) -> bool {
+fn velocity_coupled(model: &Model, terms: Terms) -> bool {
     model.bond_damping != 0.0 || friction_active(model, terms)
 }
 
@@ -965,6 +979,7 @@ mod tests {
             Terms::default(),
             h,
             Contacts::Record,
+            Kick::Now,
             &mut PairForces::default(),
         );
         assert!(a.vel.iter().any(|v| *v != DVec2::ZERO));
