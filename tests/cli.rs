@@ -394,6 +394,7 @@ fn log_level_and_quiet_choose_the_messages() {
     let bad = cedem(&["check", "scenarios/mixture.toml", "--log-level", "loud"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--log-level loud"));
+    std::fs::remove_dir_all(&out).unwrap();
 }
 
 #[test]
