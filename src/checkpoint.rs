@@ -392,8 +392,9 @@ pub fn encode(
     // writes its final outputs again, the saved contact forces.
     if !sim.settled() || !sim.contacts_fresh() {
         return Err(format!(
-            "cannot write a checkpoint of step {}: its closing half kick is pending or its \
-             contact forces are of an earlier step (Simulation::step records them; \
+            "cannot write a checkpoint of step {}: its velocities are half a step behind or \
+             ahead of its end, or its contact forces are of an earlier step \
+             (Simulation::step records them and ends with its velocities; \
              Simulation::refresh_contacts and Simulation::settle catch up)",
             sim.tissue.step
         ));

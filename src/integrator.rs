@@ -53,15 +53,32 @@ pub struct Drifted {
     pub beyond: bool,
 }
 
+/// The half kicks that [`kick_drift`] applies before its drift, as the
+/// last step's force evaluation left them (`forces::Kicked`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kicks {
+    /// The opening half kick: the velocities are the last step's end.
+    Opening,
+    /// The last step's closing half kick, then the opening one: that step
+    /// left its closing kick, a pass of its own there, to this one.
+    ClosingAndOpening,
+    /// None: the last step's force loop did its closing kick and this
+    /// step's opening kick, bead by bead.
+    Done,
+}
+
 /// The opening half kick and the drift in one pass: `v += h F`,
 /// `x += dt v`, with the largest displacement and whether a bead moved
 /// farther than `sqrt(limit2)` from `reference` (same bits as [`kick`] then
 /// [`drift`]). `reference` of another length counts as moved.
 ///
-/// With `closing`, the previous step's closing half kick comes first in
-/// the same pass: `v += h F` twice with the same forces (that step left it
-/// to this one: `forces::Kick::UnlessSeparate`), the bits of [`kick`] then
+/// `kicks` says which half kicks come before the drift
+/// ([`Kicks::Opening`], the usual case). With [`Kicks::ClosingAndOpening`]
+/// the previous step's closing kick comes first in the same pass:
+/// `v += h F` twice with the same forces, the bits of [`kick`] then
 /// `kick_drift` without it, in one pass over the beads instead of two.
+/// With [`Kicks::Done`] the pass only drifts (and neither reads `force`
+/// nor writes `vel`).
 #[allow(clippy::too_many_arguments)]
 pub fn kick_drift(
     pos: &mut [DVec2],
@@ -71,7 +88,7 @@ pub fn kick_drift(
     dt: f64,
     reference: &[DVec2],
     limit2: f64,
-    closing: bool,
+    kicks: Kicks,
 ) -> Drifted {
     let same = reference.len() == pos.len();
     // In chunks, each a plain loop: a closure call per bead through rayon's
@@ -87,10 +104,12 @@ pub fn kick_drift(
             } else {
                 &[]
             };
-            let (max_d2, finite, moved) = if closing {
-                kick_drift_chunk::<true>(x, v, f, reference, h, dt, limit2)
-            } else {
-                kick_drift_chunk::<false>(x, v, f, reference, h, dt, limit2)
+            let (max_d2, finite, moved) = match kicks {
+                Kicks::Done => kick_drift_chunk::<0>(x, v, f, reference, h, dt, limit2),
+                Kicks::Opening => kick_drift_chunk::<1>(x, v, f, reference, h, dt, limit2),
+                Kicks::ClosingAndOpening => {
+                    kick_drift_chunk::<2>(x, v, f, reference, h, dt, limit2)
+                }
             };
             (if finite { max_d2 } else { f64::NAN }, moved)
         })
@@ -114,14 +133,14 @@ pub fn kick_drift(
 /// Beads per parallel work item of the passes over all beads.
 const CHUNK: usize = 1024;
 
-/// [`kick_drift`] on one chunk (with `CLOSING`, the deferred closing kick
-/// first): the largest squared displacement, whether
+/// [`kick_drift`] on one chunk, after `KICKS` half kicks (0, 1 or 2: the
+/// [`Kicks`]): the largest squared displacement, whether
 /// every one was finite, and whether a bead moved farther than
 /// `sqrt(limit2)` from `reference` (not checked when `reference` is empty).
 /// Eight beads at a time with AVX-512 where the CPU has it, else two to a
 /// register with AVX2 (the same IEEE operations per component, so the same
 /// bits).
-fn kick_drift_chunk<const CLOSING: bool>(
+fn kick_drift_chunk<const KICKS: u8>(
     x: &mut [DVec2],
     v: &mut [DVec2],
     f: &[DVec2],
@@ -136,20 +155,19 @@ fn kick_drift_chunk<const CLOSING: bool>(
     if crate::avx512::available() {
         // SAFETY: the CPU has AVX-512F (checked just above).
         (max_d2, finite, moved) =
-            unsafe { wide::kick_drift::<CLOSING>(x, v, f, reference, h, dt, limit2) };
+            unsafe { wide::kick_drift::<KICKS>(x, v, f, reference, h, dt, limit2) };
         start = x.len() / 8 * 8;
     } else if crate::avx2::available() {
         // SAFETY: the CPU has AVX2 (checked just above).
         (max_d2, finite, moved) =
-            unsafe { four::kick_drift::<CLOSING>(x, v, f, reference, h, dt, limit2) };
+            unsafe { four::kick_drift::<KICKS>(x, v, f, reference, h, dt, limit2) };
         start = x.len() / 2 * 2;
     }
     let check = !reference.is_empty();
     for k in start..x.len() {
-        if CLOSING {
+        for _ in 0..KICKS {
             v[k] += f[k] * h;
         }
-        v[k] += f[k] * h;
         let d = v[k] * dt;
         x[k] += d;
         let d2 = d.length_squared();
@@ -179,7 +197,7 @@ mod wide {
     /// # Safety
     /// The CPU must have AVX-512F.
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn kick_drift<const CLOSING: bool>(
+    pub(super) unsafe fn kick_drift<const KICKS: u8>(
         x: &mut [DVec2],
         v: &mut [DVec2],
         f: &[DVec2],
@@ -189,7 +207,8 @@ mod wide {
         limit2: f64,
     ) -> (f64, bool, bool) {
         let n = x.len() / 8 * 8;
-        assert!(v.len() >= n && f.len() >= n && (reference.is_empty() || reference.len() >= n));
+        assert!(v.len() >= n && (KICKS == 0 || f.len() >= n));
+        assert!(reference.is_empty() || reference.len() >= n);
         let check = !reference.is_empty();
         let (hv, dtv, lim) = (
             _mm512_set1_pd(h),
@@ -204,13 +223,16 @@ mod wide {
             let (xp, vp) = (x.as_mut_ptr() as *mut f64, v.as_mut_ptr() as *mut f64);
             let (fp, rp) = (f.as_ptr() as *const f64, reference.as_ptr() as *const f64);
             for k in (0..2 * n).step_by(8) {
-                // With `CLOSING`, the last step's closing kick first: the
-                // same product twice, the bits of two kicks.
-                let fh = _mm512_mul_pd(_mm512_loadu_pd(fp.add(k)), hv);
-                let v0 = _mm512_loadu_pd(vp.add(k));
-                let v0 = if CLOSING { _mm512_add_pd(v0, fh) } else { v0 };
-                let vk = _mm512_add_pd(v0, fh);
-                _mm512_storeu_pd(vp.add(k), vk);
+                // `KICKS` half kicks: with two, the same product twice, the
+                // bits of two kicks; with none, the velocities as they are.
+                let mut vk = _mm512_loadu_pd(vp.add(k));
+                if KICKS > 0 {
+                    let fh = _mm512_mul_pd(_mm512_loadu_pd(fp.add(k)), hv);
+                    for _ in 0..KICKS {
+                        vk = _mm512_add_pd(vk, fh);
+                    }
+                    _mm512_storeu_pd(vp.add(k), vk);
+                }
                 let d = _mm512_mul_pd(vk, dtv);
                 let xk = _mm512_add_pd(_mm512_loadu_pd(xp.add(k)), d);
                 _mm512_storeu_pd(xp.add(k), xk);
@@ -244,7 +266,7 @@ mod four {
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn kick_drift<const CLOSING: bool>(
+    pub(super) unsafe fn kick_drift<const KICKS: u8>(
         x: &mut [DVec2],
         v: &mut [DVec2],
         f: &[DVec2],
@@ -254,7 +276,8 @@ mod four {
         limit2: f64,
     ) -> (f64, bool, bool) {
         let n = x.len() / 2 * 2;
-        assert!(v.len() >= n && f.len() >= n && (reference.is_empty() || reference.len() >= n));
+        assert!(v.len() >= n && (KICKS == 0 || f.len() >= n));
+        assert!(reference.is_empty() || reference.len() >= n);
         let check = !reference.is_empty();
         let (hv, dtv, lim) = (
             _mm256_set1_pd(h),
@@ -270,13 +293,16 @@ mod four {
             let (xp, vp) = (x.as_mut_ptr() as *mut f64, v.as_mut_ptr() as *mut f64);
             let (fp, rp) = (f.as_ptr() as *const f64, reference.as_ptr() as *const f64);
             for k in (0..2 * n).step_by(4) {
-                // With `CLOSING`, the last step's closing kick first: the
-                // same product twice, the bits of two kicks.
-                let fh = _mm256_mul_pd(_mm256_loadu_pd(fp.add(k)), hv);
-                let v0 = _mm256_loadu_pd(vp.add(k));
-                let v0 = if CLOSING { _mm256_add_pd(v0, fh) } else { v0 };
-                let vk = _mm256_add_pd(v0, fh);
-                _mm256_storeu_pd(vp.add(k), vk);
+                // `KICKS` half kicks: with two, the same product twice, the
+                // bits of two kicks; with none, the velocities as they are.
+                let mut vk = _mm256_loadu_pd(vp.add(k));
+                if KICKS > 0 {
+                    let fh = _mm256_mul_pd(_mm256_loadu_pd(fp.add(k)), hv);
+                    for _ in 0..KICKS {
+                        vk = _mm256_add_pd(vk, fh);
+                    }
+                    _mm256_storeu_pd(vp.add(k), vk);
+                }
                 let d = _mm256_mul_pd(vk, dtv);
                 let xk = _mm256_add_pd(_mm256_loadu_pd(xp.add(k)), d);
                 _mm256_storeu_pd(xp.add(k), xk);
@@ -340,7 +366,7 @@ mod tests {
         kick(&mut va, &f, 0.25);
         let want = drift(&mut xa, &va, 0.1);
         let (mut xb, mut vb) = (x0.clone(), v0.clone());
-        let got = kick_drift(&mut xb, &mut vb, &f, 0.25, 0.1, &x0, 0.1, false);
+        let got = kick_drift(&mut xb, &mut vb, &f, 0.25, 0.1, &x0, 0.1, Kicks::Opening);
         assert_eq!((xa, va), (xb.clone(), vb.clone()));
         assert_eq!(got.max_d2, want);
         assert!(got.beyond, "bead 49 moved {} ", (xb[49] - x0[49]).length());
@@ -351,12 +377,42 @@ mod tests {
         kick(&mut vd, &f, 0.25);
         let want = drift(&mut xd, &vd, 0.1);
         let (mut xe, mut ve) = (x0.clone(), v0.clone());
-        let got = kick_drift(&mut xe, &mut ve, &f, 0.25, 0.1, &x0, 0.1, true);
+        let got = kick_drift(
+            &mut xe,
+            &mut ve,
+            &f,
+            0.25,
+            0.1,
+            &x0,
+            0.1,
+            Kicks::ClosingAndOpening,
+        );
         assert_eq!((xd, vd), (xe, ve));
         assert_eq!(got.max_d2, want);
+        // The kicks already done: the drift alone, which reads no force
+        // (a NaN one here) and leaves the velocities.
+        let (mut xf, vf) = (x0.clone(), v0.clone());
+        let want = drift(&mut xf, &vf, 0.1);
+        let (mut xg, mut vg) = (x0.clone(), v0.clone());
+        let nan = vec![DVec2::NAN; 51];
+        let got = kick_drift(&mut xg, &mut vg, &nan, 0.25, 0.1, &x0, 0.1, Kicks::Done);
+        assert_eq!((xf, vf), (xg, vg));
+        assert_eq!(got.max_d2, want);
         let (mut xc, mut vc) = (x0.clone(), v0.clone());
-        assert!(!kick_drift(&mut xc, &mut vc, &f, 0.25, 0.1, &x0, 1e9, false).beyond);
-        assert!(kick_drift(&mut xc, &mut vc, &f, 0.25, 0.1, &x0[1..], 1e9, false).beyond);
+        assert!(!kick_drift(&mut xc, &mut vc, &f, 0.25, 0.1, &x0, 1e9, Kicks::Opening).beyond);
+        assert!(
+            kick_drift(
+                &mut xc,
+                &mut vc,
+                &f,
+                0.25,
+                0.1,
+                &x0[1..],
+                1e9,
+                Kicks::Opening
+            )
+            .beyond
+        );
     }
 
     #[test]
@@ -370,14 +426,14 @@ mod tests {
             let mut v = vec![DVec2::ZERO; n];
             v[moving] = DVec2::new(0.0, 3.0);
             let mut x = x0.clone();
-            let got = kick_drift(&mut x, &mut v, &f, 0.5, 0.1, &x0, 0.01, false);
+            let got = kick_drift(&mut x, &mut v, &f, 0.5, 0.1, &x0, 0.01, Kicks::Opening);
             assert!(got.beyond, "bead {moving}");
             let d = 3.0f64 * 0.1;
             assert_eq!(got.max_d2.to_bits(), (d * d).to_bits());
             let mut x = x0.clone();
             v[moving].x = f64::NAN;
             assert!(
-                kick_drift(&mut x, &mut v, &f, 0.5, 0.1, &x0, 1e9, false)
+                kick_drift(&mut x, &mut v, &f, 0.5, 0.1, &x0, 1e9, Kicks::Opening)
                     .max_d2
                     .is_nan()
             );

@@ -406,15 +406,15 @@ impl<'a> Session<'a> {
     }
 
     /// Makes sure that the state about to be measured or saved is a step's
-    /// end with its contact forces. `drive` records them (and so does the
-    /// closing half kick) on the steps before frames and checkpoints, so
+    /// end with its contact forces. `drive` records them (and ends with the
+    /// step's velocities) on the steps before frames and checkpoints, so
     /// this does nothing but after a blow-up (which `finish` handles
     /// itself); a schedule that missed them is a bug, caught in debug
     /// builds, mended in release ones.
     fn contacts_of_this_state(&mut self) {
         debug_assert!(
             self.sim.contacts_fresh() && self.sim.settled(),
-            "step {}: contacts stale or closing kick pending",
+            "step {}: contacts stale or velocities not the step's end",
             self.sim.tissue.step
         );
         self.sim.refresh_contacts();

@@ -4,7 +4,7 @@
 use crate::config::{DomainKind, Scenario};
 use crate::forces::{self, Contacts, Kick, PairForces, Terms};
 use crate::initial::{self, InitialError};
-use crate::integrator;
+use crate::integrator::{self, Kicks};
 use crate::lifecycle::{self, Events};
 use crate::model::Model;
 use crate::neighbours::{BuildState, NeighbourList, PairRule};
@@ -69,10 +69,13 @@ pub struct Simulation {
     /// The step whose force evaluation `tissue.contact` holds (steps with
     /// [`Contacts::Skip`] leave it as it was).
     contacts_at: u64,
-    /// Whether the last step left its closing half kick to the next one
-    /// ([`Simulation::step_with`]): `tissue.vel` then holds the half-step
-    /// velocities.
-    kick_pending: bool,
+    /// The half kicks that the next step's opening pass owes
+    /// ([`Simulation::step_with`]): [`Kicks::Opening`] when the velocities
+    /// are the last step's end; [`Kicks::ClosingAndOpening`] when that step
+    /// left its closing kick (`tissue.vel` holds the half-step velocities);
+    /// [`Kicks::Done`] when its force loop also did the next opening kick
+    /// (`tissue.vel` holds the next half-step velocities).
+    owed: Kicks,
 }
 
 /// Number of steps of `dt` in `interval` (at least 1).
@@ -116,7 +119,7 @@ impl Simulation {
             // records them before it saves); a new state's come from
             // `refresh`.
             contacts_at: tissue_step,
-            kick_pending: false,
+            owed: Kicks::Opening,
         }
     }
 
@@ -197,7 +200,8 @@ impl Simulation {
     /// are. The velocity terms read the half-step velocities that the step
     /// read: as they stand while the closing kick is pending (the bits the
     /// step would have recorded), else recovered from the full-step ones as
-    /// `v − h F`, exact up to rounding. That second case is the state a
+    /// `v − h F`, exact up to rounding (after taking back an opening kick
+    /// run ahead: [`Simulation::settle`]). That second case is the state a
     /// blow-up rolled back to without a checkpoint to replay from, itself
     /// exact up to rounding.
     pub fn refresh_contacts(&mut self) {
@@ -206,9 +210,12 @@ impl Simulation {
             return;
         }
         let h = self.model.dt / (2.0 * self.model.bead_mass);
+        if self.owed == Kicks::Done {
+            self.settle();
+        }
         let t = &mut self.tissue;
         let (force, vel) = (t.force.clone(), t.vel.clone());
-        if !self.kick_pending {
+        if self.owed == Kicks::Opening {
             integrator::kick(&mut t.vel, &force, -h);
         }
         forces::compute(
@@ -224,19 +231,28 @@ impl Simulation {
         self.settle();
     }
 
-    /// Whether the state is a step's end: the last step's closing half kick
-    /// is done (a step with [`Contacts::Skip`] leaves it to the next).
+    /// Whether the velocities are a step's end: the last step did its
+    /// closing half kick, and no more (a step with [`Contacts::Skip`]
+    /// leaves the kick to the next step, or does the next step's too).
     pub fn settled(&self) -> bool {
-        !self.kick_pending
+        self.owed == Kicks::Opening
     }
 
-    /// Applies the closing half kick that the last step left to the next
-    /// one, if it did: `tissue.vel` then holds the step's end velocities,
-    /// the bits the step would have given them itself.
+    /// Brings the velocities to the last step's end. Where that step left
+    /// its closing half kick (with friction or bond damping), applies it:
+    /// the bits the step would have given them itself. Where its force
+    /// loop also did the next step's opening kick (without them), takes
+    /// that kick back, `v − h F`: exact up to rounding. A run never needs
+    /// the second case: it records the steps whose state it reads
+    /// ([`Simulation::step_with`]).
     pub fn settle(&mut self) {
-        if std::mem::take(&mut self.kick_pending) {
-            let h = self.model.dt / (2.0 * self.model.bead_mass);
-            integrator::kick(&mut self.tissue.vel, &self.tissue.force, h);
+        let h = self.model.dt / (2.0 * self.model.bead_mass);
+        match std::mem::replace(&mut self.owed, Kicks::Opening) {
+            Kicks::Opening => {}
+            Kicks::ClosingAndOpening => {
+                integrator::kick(&mut self.tissue.vel, &self.tissue.force, h)
+            }
+            Kicks::Done => integrator::kick(&mut self.tissue.vel, &self.tissue.force, -h),
         }
     }
 
@@ -266,20 +282,22 @@ impl Simulation {
     /// [`Simulation::step`] for a state that nothing reads before the next
     /// step, with [`Contacts::Skip`]: the contact forces are not written
     /// into `tissue.contact` (only measurements, outputs and checkpoints
-    /// read them), and where the forces read other beads' velocities (the
-    /// closing half kick is then a pass of its own: [`Kick::UnlessSeparate`])
-    /// and no division check is due, the closing half kick
-    /// waits for the next step, which does it in its opening pass
-    /// ([`integrator::kick_drift`]'s `closing`): the state is then the
-    /// step's positions and forces with the half-step velocities
+    /// read them), and unless a division check is due the kicks run ahead
+    /// ([`Kick::Ahead`]): where the forces read other beads' velocities
+    /// (the closing half kick is then a pass of its own), the closing kick
+    /// waits for the next step, which does it in its opening pass; where
+    /// they do not, the force loop also does the next step's opening kick,
+    /// and that step's opening pass only drifts ([`integrator::Kicks`]).
+    /// The state is then the step's positions and forces with the
+    /// velocities half a step behind or ahead of its end
     /// ([`Simulation::settled`], [`Simulation::settle`]). A run records on
     /// the steps before its frames, checkpoints and end
-    /// ([`Simulation::contacts_fresh`]). Positions, velocities and forces
-    /// are the same bits either way.
+    /// ([`Simulation::contacts_fresh`]). Positions, the forces and, at the
+    /// recorded steps, the velocities are the same bits either way.
     pub fn step_with(&mut self, contacts: Contacts) -> Result<Option<Events>, BlowUp> {
         let dt = self.model.dt;
         let h = dt / (2.0 * self.model.bead_mass);
-        let closing = std::mem::take(&mut self.kick_pending);
+        let owed = std::mem::replace(&mut self.owed, Kicks::Opening);
         let t = &mut self.tissue;
         let moved = integrator::kick_drift(
             &mut t.pos,
@@ -289,13 +307,14 @@ impl Simulation {
             dt,
             self.neighbours.reference(),
             self.neighbours.moved_limit2(),
-            closing,
+            owed,
         );
         let limit = 0.5 * self.model.repulsion_range;
         if moved.max_d2.is_nan() || moved.max_d2 > limit * limit {
-            // Keep the last good state: undo this drift and half kick (the
-            // deferred closing kick, if any, stays done: the state is the
-            // last step's end).
+            // Keep the last good state: undo this drift and the opening
+            // half kick, wherever it was done (a deferred closing kick
+            // stays done): the state is the last step's end, up to
+            // rounding.
             integrator::undo_drift(&mut t.pos, &t.vel, dt);
             integrator::kick(&mut t.vel, &t.force, -h);
             return Err(self.blow_up(moved.max_d2.sqrt()));
@@ -314,15 +333,16 @@ impl Simulation {
         t.step += 1;
         t.time = t.step as f64 * dt;
         let divides = t.step.is_multiple_of(self.steps_per_division);
-        // A state that nothing reads before the next step may leave a
-        // closing kick that would be a pass of its own to that step's
-        // opening pass, where it costs none.
+        // A state that nothing reads before the next step may run its
+        // kicks ahead: the force loop does the next step's opening kick
+        // too, or a closing kick that would be a pass of its own waits for
+        // that step's opening pass.
         let kick = if contacts == Contacts::Skip && !divides {
-            Kick::UnlessSeparate
+            Kick::Ahead
         } else {
             Kick::Now
         };
-        self.kick_pending = !forces::compute_and_kick(
+        self.owed = forces::compute_and_kick(
             t,
             &self.model,
             &self.neighbours,
@@ -424,12 +444,18 @@ mod tests {
     /// (velocity coupled: the forces are computed before the kick) and
     /// noise: many contacts, and divisions within the first steps.
     fn growing() -> Simulation {
+        growing_with(10.0)
+    }
+
+    /// A cluster in a matrix that grows and divides, with noise and the
+    /// inter-membrane friction `mu`.
+    fn growing_with(mu: f64) -> Simulation {
         let mut base = Scenario::default();
         base.domain.size = [6.0, 6.0];
         base.initial.kind = crate::config::InitialKind::ClusterInMatrix;
         base.initial.inclusion_radius = 1.5;
         base.initial.area = 0.9;
-        base.contact.friction = 10.0;
+        base.contact.friction = mu;
         base.mechanics.noise_temperature = 1e-4;
         base.division.interval = 0.005;
         Simulation::new(base).unwrap()
@@ -437,51 +463,74 @@ mod tests {
 
     #[test]
     fn skipping_the_contacts_changes_nothing_else_and_recording_catches_up() {
-        let (mut every, mut some) = (growing(), growing());
-        let (mut stale, mut pending, mut divisions) = (0, 0, 0);
-        for k in 1..=400u64 {
-            let record = k.is_multiple_of(7);
-            let ev = every.step().unwrap();
-            let contacts = if record {
-                Contacts::Record
-            } else {
-                Contacts::Skip
-            };
-            some.step_with(contacts).unwrap();
-            let (a, b) = (&every.tissue, &some.tissue);
-            assert_eq!(bits(&a.pos), bits(&b.pos), "positions, step {k}");
-            assert_eq!(bits(&a.force), bits(&b.force), "forces, step {k}");
-            // The closing kick waits unless the state is recorded or a
-            // division check was due; settling gives the step's bits.
-            let checked = k.is_multiple_of(some.steps_per_division);
-            assert_eq!(some.settled(), record || checked, "step {k}");
-            let mut settled = some.clone();
-            settled.settle();
-            assert_eq!(
-                bits(&a.vel),
-                bits(&settled.tissue.vel),
-                "velocities, step {k}"
-            );
-            if !some.settled() {
-                pending += 1;
-                assert_ne!(bits(&a.vel), bits(&b.vel), "the kick waits, step {k}");
+        // With friction a skipped step leaves its closing kick to the next
+        // step; without, its force loop does the next step's opening kick.
+        for mu in [10.0, 0.0] {
+            let (mut every, mut some) = (growing_with(mu), growing_with(mu));
+            let (mut stale, mut unsettled, mut divisions) = (0, 0, 0);
+            for k in 1..=400u64 {
+                let record = k.is_multiple_of(7);
+                let ev = every.step().unwrap();
+                let contacts = if record {
+                    Contacts::Record
+                } else {
+                    Contacts::Skip
+                };
+                some.step_with(contacts).unwrap();
+                let (a, b) = (&every.tissue, &some.tissue);
+                assert_eq!(bits(&a.pos), bits(&b.pos), "μ {mu}: positions, step {k}");
+                assert_eq!(bits(&a.force), bits(&b.force), "μ {mu}: forces, step {k}");
+                // The kicks run ahead unless the state is recorded or a
+                // division check was due. Settling gives the step's bits
+                // where the closing kick waited, and takes the opening kick
+                // back up to rounding where it ran ahead.
+                let checked = k.is_multiple_of(some.steps_per_division);
+                assert_eq!(some.settled(), record || checked, "μ {mu}: step {k}");
+                let mut settled = some.clone();
+                settled.settle();
+                if mu != 0.0 || some.settled() {
+                    let v = bits(&settled.tissue.vel);
+                    assert_eq!(bits(&a.vel), v, "μ {mu}: velocities, step {k}");
+                } else {
+                    let (v, w) = (&a.vel, &settled.tissue.vel);
+                    let scale = v.iter().fold(0.0f64, |m, v| m.max(v.length()));
+                    let off = v
+                        .iter()
+                        .zip(w)
+                        .fold(0.0f64, |m, (v, w)| m.max((*v - *w).length()));
+                    assert!(
+                        off <= 1e-12 * scale,
+                        "μ {mu}: velocities off by {off}, step {k}"
+                    );
+                }
+                if !some.settled() {
+                    unsettled += 1;
+                    let what = "the velocities are not the step's end";
+                    assert_ne!(bits(&a.vel), bits(&b.vel), "μ {mu}: {what}, step {k}");
+                }
+                assert!(every.contacts_fresh() && every.settled());
+                // A division refreshes every force, the contacts with them.
+                let divided = ev.is_some_and(|e| e.divisions > 0);
+                divisions += divided as u64;
+                assert_eq!(some.contacts_fresh(), record || divided, "μ {mu}: step {k}");
+                if some.contacts_fresh() {
+                    let what = "contacts";
+                    assert_eq!(
+                        bits(&a.contact),
+                        bits(&b.contact),
+                        "μ {mu}: {what}, step {k}"
+                    );
+                } else {
+                    stale += (bits(&a.contact) != bits(&b.contact)) as u32;
+                }
             }
-            assert!(every.contacts_fresh() && every.settled());
-            // A division refreshes every force, the contacts with them.
-            let divided = ev.is_some_and(|e| e.divisions > 0);
-            divisions += divided as u64;
-            assert_eq!(some.contacts_fresh(), record || divided, "step {k}");
-            if some.contacts_fresh() {
-                assert_eq!(bits(&a.contact), bits(&b.contact), "contacts, step {k}");
-            } else {
-                stale += (bits(&a.contact) != bits(&b.contact)) as u32;
-            }
+            let n0 = growing_with(mu).tissue.n_beads();
+            assert!(divisions > 0 && every.tissue.n_beads() > n0);
+            // The skipped steps did leave the array as it was, and the
+            // kicks ahead of or behind the steps' ends.
+            assert!(stale > 300, "μ {mu}: {stale} stale steps");
+            assert!(unsettled > 250, "μ {mu}: {unsettled} unsettled steps");
         }
-        let n0 = growing().tissue.n_beads();
-        assert!(divisions > 0 && every.tissue.n_beads() > n0);
-        // The skipped steps did leave the array as it was, and the kick.
-        assert!(stale > 300, "{stale} stale steps");
-        assert!(pending > 250, "{pending} pending kicks");
     }
 
     #[test]
@@ -510,7 +559,7 @@ mod tests {
         // Nor can such a state be saved: a checkpoint is a step's end.
         use crate::checkpoint::{Schedule, Status, encode};
         let refused = encode(&some, Status::Running, &Schedule::default(), "");
-        assert!(refused.unwrap_err().contains("pending"));
+        assert!(refused.unwrap_err().contains("behind or ahead"));
         assert!(encode(&pending, Status::Running, &Schedule::default(), "").is_ok());
         // Settled first (as after a blow-up's roll-back), the half-step
         // velocities are recovered up to rounding, and with them the
@@ -535,5 +584,35 @@ mod tests {
             .fold(0.0, f64::max);
         assert!(worst <= 1e-12 * scale, "{worst} against {scale}");
         assert_ne!(bits(&before.contact), bits(&b.contact));
+        // Without friction the skipped steps ran the opening kick ahead:
+        // taken back, the state and its contacts are the recorded run's,
+        // the velocities up to rounding.
+        let (mut every, mut some) = (growing_with(0.0), growing_with(0.0));
+        for _ in 0..23 {
+            every.step().unwrap();
+            some.step_with(Contacts::Skip).unwrap();
+        }
+        assert!(!some.contacts_fresh() && !some.settled());
+        assert!(encode(&some, Status::Running, &Schedule::default(), "").is_err());
+        some.refresh_contacts();
+        assert!(some.contacts_fresh() && some.settled());
+        let (a, b) = (&every.tissue, &some.tissue);
+        assert_eq!(bits(&a.pos), bits(&b.pos));
+        assert_eq!(bits(&a.force), bits(&b.force));
+        for (what, x, y) in [
+            ("velocities", &a.vel, &b.vel),
+            ("contacts", &a.contact, &b.contact),
+        ] {
+            let scale = x.iter().map(|f| f.length()).fold(0.0, f64::max);
+            let worst = x
+                .iter()
+                .zip(y)
+                .map(|(x, y)| (*x - *y).length())
+                .fold(0.0, f64::max);
+            assert!(
+                scale > 0.0 && worst <= 1e-12 * scale,
+                "{what}: {worst} against {scale}"
+            );
+        }
     }
 }

@@ -62,7 +62,7 @@ impl PySimulation {
                         // Python sees the state after the last step, at a
                         // pause for signals (Ctrl-C leaves it there) and at
                         // a confluent frame: those steps record the contact
-                        // forces (and end with their closing kick); the
+                        // forces (and end with the step's velocities); the
                         // others skip them, as `cedem run` between frames.
                         let next = sim.tissue.step + 1;
                         let pause = started.elapsed() >= SIGNAL_CHECK;

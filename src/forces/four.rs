@@ -18,8 +18,8 @@
 //! is an add and a blend, and `maskz` is an `and`. The bits are the same:
 //! a lane whose mask is clear keeps its value exactly.
 
-use super::Fetch;
 use super::wide::{Eight, Half, PairTable, bending_at, damping_at, noise_at, own_ring, wall_at};
+use super::{Fetch, FusedKick};
 use crate::avx2::{
     Images, bits, bits32, fetch_u32, fetch_xy, first_lanes, keep, load_xy4, narrow, neg, select,
     store_xy4, wide,
@@ -707,25 +707,30 @@ unsafe fn with_contacts<const LOADS: bool>(
             store_xy4(out.contact, fcx, fcy);
         }
         if !out.kick.is_null() {
+            // The closing kick and, ahead, the next step's opening kick:
+            // the same product added twice, the bits of the two kicks.
             let h = _mm256_set1_pd(out.h);
-            store_xy4(
-                out.kick,
-                _mm256_add_pd(vxi, _mm256_mul_pd(fx, h)),
-                _mm256_add_pd(vyi, _mm256_mul_pd(fy, h)),
-            );
+            let (hx, hy) = (_mm256_mul_pd(fx, h), _mm256_mul_pd(fy, h));
+            let (mut vx, mut vy) = (_mm256_add_pd(vxi, hx), _mm256_add_pd(vyi, hy));
+            if out.ahead {
+                (vx, vy) = (_mm256_add_pd(vx, hx), _mm256_add_pd(vy, hy));
+            }
+            store_xy4(out.kick, vx, vy);
         }
     }
 }
 
 /// Where [`four`] stores its four beads' values, `[x, y, …]` (8 values
 /// each): the forces, the contact forces and, with the fused kick (`kick`
-/// not null), the velocities (which it also reads), kicked by `h`.
+/// not null), the velocities (which it also reads), kicked by `h` (twice
+/// when `ahead`: [`FusedKick`]).
 #[derive(Clone, Copy)]
 struct Out {
     force: *mut f64,
     contact: *mut f64,
     kick: *mut f64,
     h: f64,
+    ahead: bool,
 }
 
 /// Forces, contact forces and (with `out.kick`) kicked velocities of the
@@ -773,8 +778,8 @@ unsafe fn four<const LOADS: bool>(
     }
 }
 
-/// Forces, contact forces and (with `kick = Some((v, h))`) kicked
-/// velocities of the beads `i0 ..` of `force` (and `contact`, and `v`),
+/// Forces, contact forces and (with `kick = Some((v, k))`) velocities
+/// kicked as `k` says of the beads `i0 ..` of `force` (and `contact`, and `v`),
 /// as `[x, y, …]`, four at a time, each four carrying its last bond to the
 /// next; returns the beads it took (a multiple of 4: the rest go bead by
 /// bead). One loop rather than a call per four beads, so that what the
@@ -791,7 +796,7 @@ pub(super) unsafe fn chunk(
     i0: usize,
     force: &mut [f64],
     contact: &mut [f64],
-    kick: Option<(&mut [f64], f64)>,
+    kick: Option<(&mut [f64], FusedKick)>,
 ) -> usize {
     // SAFETY: by the caller's contract.
     unsafe {
@@ -812,7 +817,7 @@ unsafe fn chunk_by<const LOADS: bool>(
     i0: usize,
     force: &mut [f64],
     contact: &mut [f64],
-    kick: Option<(&mut [f64], f64)>,
+    kick: Option<(&mut [f64], FusedKick)>,
 ) -> usize {
     let taken = force.len() / 8 * 4;
     let end = i0 + taken;
@@ -840,9 +845,15 @@ unsafe fn chunk_by<const LOADS: bool>(
     // each call).
     let sw = std::hint::black_box(Switches::of(e));
     let (force, contact) = (force.as_mut_ptr(), contact.as_mut_ptr());
-    let (kick, h_kick) = match kick {
-        Some((v, h)) => (v.as_mut_ptr(), h),
-        None => (std::ptr::null_mut(), 0.0),
+    let (kick, fused) = match kick {
+        Some((v, k)) => (v.as_mut_ptr(), k),
+        None => (
+            std::ptr::null_mut(),
+            FusedKick {
+                h: 0.0,
+                ahead: false,
+            },
+        ),
     };
     let mut carry = Carried::none();
     for k in (0..taken).step_by(4) {
@@ -857,7 +868,8 @@ unsafe fn chunk_by<const LOADS: bool>(
                 } else {
                     kick.add(2 * k)
                 },
-                h: h_kick,
+                h: fused.h,
+                ahead: fused.ahead,
             };
             four::<LOADS>(e, sw, h, i0 + k, out, carry)
         };

@@ -23,6 +23,7 @@ pub mod walls;
 mod wide;
 
 use crate::config::DomainKind;
+use crate::integrator::Kicks;
 use crate::model::Model;
 use crate::neighbours::{NeighbourList, ring_distance};
 use crate::tissue::Tissue;
@@ -238,16 +239,20 @@ pub fn compute(
     );
 }
 
-/// When [`compute_and_kick`] does the closing half kick.
+/// Which half kicks [`compute_and_kick`] does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kick {
-    /// In this evaluation.
+    /// The closing half kick, in this evaluation: the velocities are then
+    /// the step's end.
     Now,
-    /// In this evaluation where it is done in the force loop, bead by bead;
-    /// left to the caller where it would be a pass of its own (some force
-    /// reads another bead's velocity), so that the next step's opening pass
-    /// can do it (`integrator::kick_drift`'s `closing`).
-    UnlessSeparate,
+    /// For a state that nothing reads before the next step. Where the
+    /// closing kick is done in the force loop, bead by bead, the loop also
+    /// does the next step's opening kick (`v += h F` twice: the bits of
+    /// the two kicks), so that the next opening pass only drifts. Where it
+    /// would be a pass of its own (some force reads another bead's
+    /// velocity), the closing kick is left to the next step's opening
+    /// pass, which does both with one load of each velocity and force.
+    Ahead,
 }
 
 /// [`compute`], then the closing half kick of velocity Verlet,
@@ -256,8 +261,9 @@ pub enum Kick {
 /// forces; otherwise every force must be computed from the half-step
 /// velocities first. Either way the bits are those of `compute` followed by
 /// [`crate::integrator::kick`]. `contacts` says whether `tissue.contact`
-/// is written, `kick` whether a separate kick pass may be left to the
-/// caller; returns whether the kick was done.
+/// is written, `kick` whether the kicks may run ahead ([`Kick::Ahead`]);
+/// returns the half kicks that the next step's opening pass owes
+/// (`integrator::kick_drift`'s `kicks`).
 #[allow(clippy::too_many_arguments)]
 pub fn compute_and_kick(
     tissue: &mut Tissue,
@@ -269,17 +275,30 @@ pub fn compute_and_kick(
     contacts: Contacts,
     kick: Kick,
     pairs: &mut PairForces,
-) -> bool {
+) -> Kicks {
+    let ahead = kick == Kick::Ahead;
     if velocity_coupled(model, terms) {
         kernel(tissue, model, nl, seed, terms, None, contacts, pairs);
-        if kick == Kick::UnlessSeparate {
-            return false;
+        if ahead {
+            return Kicks::ClosingAndOpening;
         }
         crate::integrator::kick(&mut tissue.vel, &tissue.force, h);
+        Kicks::Opening
     } else {
-        kernel(tissue, model, nl, seed, terms, Some(h), contacts, pairs);
+        let fused = FusedKick { h, ahead };
+        kernel(tissue, model, nl, seed, terms, Some(fused), contacts, pairs);
+        if ahead { Kicks::Done } else { Kicks::Opening }
     }
-    true
+}
+
+/// A force loop's fused kick: `v += h F` once a bead's force is known (the
+/// step's closing half kick) and, `ahead`, once more (the next step's
+/// opening half kick: the same product added twice, the bits of the two
+/// kicks).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct FusedKick {
+    pub h: f64,
+    pub ahead: bool,
 }
 
 /// Whether some bead's force depends on another bead's velocity (friction,
@@ -294,7 +313,7 @@ fn friction_active(model: &Model, terms: Terms) -> bool {
     terms.friction && model.friction.iter().any(|&mu| mu != 0.0)
 }
 
-/// The gather loop. With `kick = Some(h)` (only when not
+/// The gather loop. With `kick = Some(k)` (only when not
 /// [`velocity_coupled`]) each bead also gets `v += h F` once its force is
 /// known; with [`Contacts::Skip`], `tissue.contact` is left as it was.
 #[allow(clippy::too_many_arguments)]
@@ -304,7 +323,7 @@ fn kernel(
     nl: &NeighbourList,
     seed: u64,
     terms: Terms,
-    kick: Option<f64>,
+    kick: Option<FusedKick>,
     contacts: Contacts,
     pairs: &mut PairForces,
 ) {
@@ -535,8 +554,9 @@ fn kernel(
                     })
                 });
         }
-        Some(h) => {
+        Some(fused) => {
             debug_assert!(!velocity_coupled(model, terms));
+            let h = fused.h;
             #[cfg(target_arch = "x86_64")]
             let e = base();
             force
@@ -548,13 +568,16 @@ fn kernel(
                     let i0 = c * CHUNK;
                     contacts_into(contacts, c_out, |c_out| {
                         #[cfg(target_arch = "x86_64")]
-                        let k = lane_chunk(&e, how, i0, f_out, c_out, Some((&mut *v_out, h)));
+                        let k = lane_chunk(&e, how, i0, f_out, c_out, Some((&mut *v_out, fused)));
                         #[cfg(not(target_arch = "x86_64"))]
                         let k = 0;
                         for k in k..f_out.len() {
                             let (f, fc) = bead(i0 + k, v_out[k], None);
                             (f_out[k], c_out[k]) = (f, fc);
                             v_out[k] += f * h;
+                            if fused.ahead {
+                                v_out[k] += f * h;
+                            }
                         }
                     })
                 });
@@ -585,7 +608,7 @@ fn contacts_into(contacts: Contacts, c_out: &mut [DVec2], body: impl FnOnce(&mut
 }
 
 /// The lane loop `how` over the chunk of beads from `i0` (`f_out`, `c_out`
-/// and, with the fused kick, `kick`'s velocities and `h`), eight or four
+/// and, with the fused kick, `kick`'s velocities and how to kick them), eight or four
 /// beads at a time, each call carrying its last bond to the next; returns
 /// the beads it took (the rest of the chunk goes bead by bead: none for
 /// [`ForceLoop::Bead`]).
@@ -596,7 +619,7 @@ fn lane_chunk(
     i0: usize,
     f_out: &mut [DVec2],
     c_out: &mut [DVec2],
-    mut kick: Option<(&mut [DVec2], f64)>,
+    mut kick: Option<(&mut [DVec2], FusedKick)>,
 ) -> usize {
     // SAFETY (both lane loops): `force_loop` checked the CPU
     // (`wide::supported`, `four::supported`) and, for four lanes, that the
@@ -606,7 +629,7 @@ fn lane_chunk(
     match how {
         ForceLoop::Bead => 0,
         ForceLoop::Four => unsafe {
-            let v = kick.map(|(v, h)| (flat_mut(v), h));
+            let v = kick.map(|(v, k)| (flat_mut(v), k));
             four::chunk(e, i0, flat_mut(f_out), flat_mut(c_out), v)
         },
         ForceLoop::Eight => {
@@ -619,7 +642,7 @@ fn lane_chunk(
                 );
                 let v = kick
                     .as_mut()
-                    .map(|(v, h)| (flat_mut(&mut v[beads.clone()]), *h));
+                    .map(|(v, k)| (flat_mut(&mut v[beads.clone()]), *k));
                 carry = Some(unsafe { wide::eight(e, i0 + k, f, c, v, carry) });
                 k += 8;
             }
@@ -783,7 +806,8 @@ mod tests {
             let kicks = if velocity_coupled(&sim.model, terms) {
                 vec![None]
             } else {
-                vec![None, Some(h)]
+                let fused = |ahead| Some(FusedKick { h, ahead });
+                vec![None, fused(false), fused(true)]
             };
             for kick in kicks {
                 let mut a = sim.tissue.clone();
@@ -970,21 +994,34 @@ mod tests {
             &mut PairForces::default(),
         );
         crate::integrator::kick(&mut a.vel, &a.force, h);
-        let mut b = sim.tissue.clone();
-        compute_and_kick(
-            &mut b,
-            &sim.model,
-            &sim.neighbours,
-            seed,
-            Terms::default(),
-            h,
-            Contacts::Record,
-            Kick::Now,
-            &mut PairForces::default(),
-        );
+        let fused = |kick| {
+            let mut b = sim.tissue.clone();
+            let owed = compute_and_kick(
+                &mut b,
+                &sim.model,
+                &sim.neighbours,
+                seed,
+                Terms::default(),
+                h,
+                Contacts::Record,
+                kick,
+                &mut PairForces::default(),
+            );
+            (b, owed)
+        };
+        let (b, owed) = fused(Kick::Now);
+        assert_eq!(owed, Kicks::Opening);
         assert!(a.vel.iter().any(|v| *v != DVec2::ZERO));
         assert_eq!(a.force, b.force);
         assert_eq!(a.contact, b.contact);
         assert_eq!(a.vel, b.vel);
+        // Ahead: the next step's opening kick too, the bits of a second
+        // kick with the same forces.
+        let (c, owed) = fused(Kick::Ahead);
+        assert_eq!(owed, Kicks::Done);
+        crate::integrator::kick(&mut a.vel, &a.force, h);
+        assert_eq!(a.force, c.force);
+        assert_eq!(a.vel, c.vel);
+        assert_ne!(b.vel, c.vel);
     }
 }

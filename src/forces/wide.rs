@@ -23,7 +23,7 @@
 //! noise are added lane by lane with their scalar formulas, in their place
 //! in the sum.
 
-use super::Fetch;
+use super::{Fetch, FusedKick};
 use super::{bending, bonds, contact, noise, walls};
 use crate::avx512::{fetch_u32, fetch_xy, min_image, split};
 use crate::model::{Domain, Model};
@@ -682,9 +682,9 @@ pub(super) struct NextBond {
     pub ty: u32,
 }
 
-/// Forces, contact forces and (with `kick = Some(h)`) kicked velocities of
-/// the beads `i0 .. i0 + 8`, as `[x, y, …]` into `force`, `contact` and
-/// `vel_out` (8 beads = 16 values each).
+/// Forces, contact forces and (with `kick = Some((v, k))`) velocities
+/// kicked as `k` says ([`FusedKick`]) of the beads `i0 .. i0 + 8`, as
+/// `[x, y, …]` into `force`, `contact` and `v` (8 beads = 16 values each).
 ///
 /// # Safety
 /// The CPU must have AVX-512F and AVX-512VL ([`supported`]); `i0 + 8` must
@@ -696,7 +696,7 @@ pub(super) unsafe fn eight(
     i0: usize,
     force: &mut [f64],
     contact: &mut [f64],
-    kick: Option<(&mut [f64], f64)>,
+    kick: Option<(&mut [f64], FusedKick)>,
     carry: Option<NextBond>,
 ) -> NextBond {
     assert!(force.len() == 16 && contact.len() == 16 && (i0 + 8) * 2 <= e.pos.len());
@@ -877,12 +877,16 @@ pub(super) unsafe fn eight(
         let (a, b) = join(fcx, fcy);
         _mm512_storeu_pd(contact.as_mut_ptr(), a);
         _mm512_storeu_pd(contact.as_mut_ptr().add(8), b);
-        if let Some((v, h)) = kick {
-            let h = _mm512_set1_pd(h);
-            let (a, b) = join(
-                _mm512_add_pd(vxi, _mm512_mul_pd(fx, h)),
-                _mm512_add_pd(vyi, _mm512_mul_pd(fy, h)),
-            );
+        if let Some((v, k)) = kick {
+            // The closing kick and, ahead, the next step's opening kick:
+            // the same product added twice, the bits of the two kicks.
+            let h = _mm512_set1_pd(k.h);
+            let (hx, hy) = (_mm512_mul_pd(fx, h), _mm512_mul_pd(fy, h));
+            let (mut vx, mut vy) = (_mm512_add_pd(vxi, hx), _mm512_add_pd(vyi, hy));
+            if k.ahead {
+                (vx, vy) = (_mm512_add_pd(vx, hx), _mm512_add_pd(vy, hy));
+            }
+            let (a, b) = join(vx, vy);
             _mm512_storeu_pd(v.as_mut_ptr(), a);
             _mm512_storeu_pd(v.as_mut_ptr().add(8), b);
         }
