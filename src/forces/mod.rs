@@ -297,7 +297,9 @@ pub fn compute_and_kick(
 /// kicks).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct FusedKick {
+    /// `dt / 2m`.
     pub h: f64,
+    /// Whether the next step's opening kick follows the closing one.
     pub ahead: bool,
 }
 
@@ -315,7 +317,8 @@ fn friction_active(model: &Model, terms: Terms) -> bool {
 
 /// The gather loop. With `kick = Some(k)` (only when not
 /// [`velocity_coupled`]) each bead also gets `v += h F` once its force is
-/// known; with [`Contacts::Skip`], `tissue.contact` is left as it was.
+/// known, twice when `k.ahead` ([`FusedKick`]); with [`Contacts::Skip`],
+/// `tissue.contact` is left as it was.
 #[allow(clippy::too_many_arguments)]
 fn kernel(
     tissue: &mut Tissue,
