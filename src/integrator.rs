@@ -54,7 +54,8 @@ pub struct Drifted {
 }
 
 /// The half kicks that [`kick_drift`] applies before its drift, as the
-/// last step's force evaluation left them (`forces::Kicked`).
+/// last step's force evaluation left them (what `forces::compute_and_kick`
+/// returns).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kicks {
     /// The opening half kick: the velocities are the last step's end.

@@ -209,13 +209,16 @@ impl Simulation {
             self.settle();
             return;
         }
-        let h = self.model.dt / (2.0 * self.model.bead_mass);
-        if self.owed == Kicks::Done {
+        // The half-step velocities stand as they are while the closing kick
+        // is pending; otherwise they are recovered from the settled ones.
+        let recover = self.owed != Kicks::ClosingAndOpening;
+        if recover {
             self.settle();
         }
+        let h = self.half_kick();
         let t = &mut self.tissue;
         let (force, vel) = (t.force.clone(), t.vel.clone());
-        if self.owed == Kicks::Opening {
+        if recover {
             integrator::kick(&mut t.vel, &force, -h);
         }
         forces::compute(
@@ -246,7 +249,7 @@ impl Simulation {
     /// the second case: it records the steps whose state it reads
     /// ([`Simulation::step_with`]).
     pub fn settle(&mut self) {
-        let h = self.model.dt / (2.0 * self.model.bead_mass);
+        let h = self.half_kick();
         match std::mem::replace(&mut self.owed, Kicks::Opening) {
             Kicks::Opening => {}
             Kicks::ClosingAndOpening => {
@@ -254,6 +257,11 @@ impl Simulation {
             }
             Kicks::Done => integrator::kick(&mut self.tissue.vel, &self.tissue.force, -h),
         }
+    }
+
+    /// A half kick's factor, `dt / 2m` (`v += h F`).
+    fn half_kick(&self) -> f64 {
+        self.model.dt / (2.0 * self.model.bead_mass)
     }
 
     fn rebuild_list(&mut self) {
@@ -295,8 +303,7 @@ impl Simulation {
     /// ([`Simulation::contacts_fresh`]). Positions, the forces and, at the
     /// recorded steps, the velocities are the same bits either way.
     pub fn step_with(&mut self, contacts: Contacts) -> Result<Option<Events>, BlowUp> {
-        let dt = self.model.dt;
-        let h = dt / (2.0 * self.model.bead_mass);
+        let (dt, h) = (self.model.dt, self.half_kick());
         let owed = std::mem::replace(&mut self.owed, Kicks::Opening);
         let t = &mut self.tissue;
         let moved = integrator::kick_drift(
@@ -440,6 +447,18 @@ mod tests {
         v.iter().map(|p| [p.x.to_bits(), p.y.to_bits()]).collect()
     }
 
+    /// The largest difference between `a` and `b`, bead by bead, and the
+    /// largest magnitude in `a` (for comparisons up to rounding).
+    fn off_and_scale(a: &[DVec2], b: &[DVec2]) -> (f64, f64) {
+        let scale = a.iter().map(|v| v.length()).fold(0.0, f64::max);
+        let off = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (*x - *y).length())
+            .fold(0.0, f64::max);
+        (off, scale)
+    }
+
     /// A packed lattice just below the division area, with friction
     /// (velocity coupled: the forces are computed before the kick) and
     /// noise: many contacts, and divisions within the first steps.
@@ -492,12 +511,7 @@ mod tests {
                     let v = bits(&settled.tissue.vel);
                     assert_eq!(bits(&a.vel), v, "μ {mu}: velocities, step {k}");
                 } else {
-                    let (v, w) = (&a.vel, &settled.tissue.vel);
-                    let scale = v.iter().fold(0.0f64, |m, v| m.max(v.length()));
-                    let off = v
-                        .iter()
-                        .zip(w)
-                        .fold(0.0f64, |m, (v, w)| m.max((*v - *w).length()));
+                    let (off, scale) = off_and_scale(&a.vel, &settled.tissue.vel);
                     assert!(
                         off <= 1e-12 * scale,
                         "μ {mu}: velocities off by {off}, step {k}"
@@ -574,14 +588,8 @@ mod tests {
         assert_eq!(bits(&b.pos), bits(&before.pos));
         assert_eq!(bits(&b.vel), bits(&before.vel));
         assert_eq!(bits(&b.force), bits(&before.force));
-        let scale = a.contact.iter().map(|f| f.length()).fold(0.0, f64::max);
+        let (worst, scale) = off_and_scale(&a.contact, &b.contact);
         assert!(scale > 0.0);
-        let worst = a
-            .contact
-            .iter()
-            .zip(&b.contact)
-            .map(|(x, y)| (*x - *y).length())
-            .fold(0.0, f64::max);
         assert!(worst <= 1e-12 * scale, "{worst} against {scale}");
         assert_ne!(bits(&before.contact), bits(&b.contact));
         // Without friction the skipped steps ran the opening kick ahead:
@@ -603,12 +611,7 @@ mod tests {
             ("velocities", &a.vel, &b.vel),
             ("contacts", &a.contact, &b.contact),
         ] {
-            let scale = x.iter().map(|f| f.length()).fold(0.0, f64::max);
-            let worst = x
-                .iter()
-                .zip(y)
-                .map(|(x, y)| (*x - *y).length())
-                .fold(0.0, f64::max);
+            let (worst, scale) = off_and_scale(x, y);
             assert!(
                 scale > 0.0 && worst <= 1e-12 * scale,
                 "{what}: {worst} against {scale}"

@@ -709,10 +709,10 @@ unsafe fn with_contacts<const LOADS: bool>(
         if !out.kick.is_null() {
             // The closing kick and, ahead, the next step's opening kick:
             // the same product added twice, the bits of the two kicks.
-            let h = _mm256_set1_pd(out.h);
+            let h = _mm256_set1_pd(out.fused.h);
             let (hx, hy) = (_mm256_mul_pd(fx, h), _mm256_mul_pd(fy, h));
             let (mut vx, mut vy) = (_mm256_add_pd(vxi, hx), _mm256_add_pd(vyi, hy));
-            if out.ahead {
+            if out.fused.ahead {
                 (vx, vy) = (_mm256_add_pd(vx, hx), _mm256_add_pd(vy, hy));
             }
             store_xy4(out.kick, vx, vy);
@@ -722,15 +722,14 @@ unsafe fn with_contacts<const LOADS: bool>(
 
 /// Where [`four`] stores its four beads' values, `[x, y, …]` (8 values
 /// each): the forces, the contact forces and, with the fused kick (`kick`
-/// not null), the velocities (which it also reads), kicked by `h` (twice
-/// when `ahead`: [`FusedKick`]).
+/// not null), the velocities (which it also reads), kicked as `fused`
+/// says.
 #[derive(Clone, Copy)]
 struct Out {
     force: *mut f64,
     contact: *mut f64,
     kick: *mut f64,
-    h: f64,
-    ahead: bool,
+    fused: FusedKick,
 }
 
 /// Forces, contact forces and (with `out.kick`) kicked velocities of the
@@ -847,13 +846,7 @@ unsafe fn chunk_by<const LOADS: bool>(
     let (force, contact) = (force.as_mut_ptr(), contact.as_mut_ptr());
     let (kick, fused) = match kick {
         Some((v, k)) => (v.as_mut_ptr(), k),
-        None => (
-            std::ptr::null_mut(),
-            FusedKick {
-                h: 0.0,
-                ahead: false,
-            },
-        ),
+        None => (std::ptr::null_mut(), FusedKick::default()),
     };
     let mut carry = Carried::none();
     for k in (0..taken).step_by(4) {
@@ -868,8 +861,7 @@ unsafe fn chunk_by<const LOADS: bool>(
                 } else {
                     kick.add(2 * k)
                 },
-                h: fused.h,
-                ahead: fused.ahead,
+                fused,
             };
             four::<LOADS>(e, sw, h, i0 + k, out, carry)
         };

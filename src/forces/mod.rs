@@ -295,7 +295,7 @@ pub fn compute_and_kick(
 /// step's closing half kick) and, `ahead`, once more (the next step's
 /// opening half kick: the same product added twice, the bits of the two
 /// kicks).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub(super) struct FusedKick {
     /// `dt / 2m`.
     pub h: f64,
