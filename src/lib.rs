@@ -20,6 +20,7 @@ pub mod export;
 pub mod figures;
 pub mod forces;
 pub mod geometry;
+pub mod growth;
 pub mod initial;
 pub mod integrator;
 pub mod lifecycle;

@@ -105,6 +105,9 @@ pub struct Model {
     pub domain: Domain,
     /// Time step.
     pub dt: f64,
+    /// The growth law: how each cell's pressure follows from its state
+    /// (`[growth]`).
+    pub growth: crate::growth::GrowthLaw,
 }
 
 impl Model {
@@ -160,6 +163,7 @@ impl Model {
                 wall_range: s.domain.wall_range,
             },
             dt: s.run.dt,
+            growth: crate::growth::GrowthLaw::from_config(&s.growth),
         }
     }
 

@@ -3,6 +3,7 @@
 
 use crate::config::{DomainKind, Scenario};
 use crate::forces::{self, Contacts, Kick, PairForces, Terms};
+use crate::growth::{self, Depends};
 use crate::initial::{self, InitialError};
 use crate::integrator::{self, Kicks};
 use crate::lifecycle::{self, Events};
@@ -177,6 +178,7 @@ impl Simulation {
             self.tissue.fold_into_box(self.model.domain.size);
         }
         self.rebuild_list();
+        growth::set_pressures(&mut self.tissue, &self.model);
         forces::compute(
             &mut self.tissue,
             &self.model,
@@ -216,6 +218,7 @@ impl Simulation {
             self.settle();
         }
         let h = self.half_kick();
+        self.update_pressures();
         let t = &mut self.tissue;
         let (force, vel) = (t.force.clone(), t.vel.clone());
         if recover {
@@ -256,6 +259,18 @@ impl Simulation {
                 integrator::kick(&mut self.tissue.vel, &self.tissue.force, h)
             }
             Kicks::Done => integrator::kick(&mut self.tissue.vel, &self.tissue.force, -h),
+        }
+    }
+
+    /// Sets the cells' growth pressures for the present state
+    /// ([`growth::set_pressures`]) where they may have changed since they
+    /// were last set: always for a law of the time or the shape, and for
+    /// every law when the cells are not those they were set for (a restored
+    /// state's are not saved).
+    fn update_pressures(&mut self) {
+        let t = &self.tissue;
+        if self.model.growth.depends() != Depends::Type || t.pressure.len() != t.n_cells() {
+            growth::set_pressures(&mut self.tissue, &self.model);
         }
     }
 
@@ -349,6 +364,8 @@ impl Simulation {
         } else {
             Kick::Now
         };
+        self.update_pressures();
+        let t = &mut self.tissue;
         self.owed = forces::compute_and_kick(
             t,
             &self.model,

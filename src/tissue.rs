@@ -55,6 +55,10 @@ pub struct Tissue {
     pub rings: Vec<Range<u32>>,
     /// Cell records, parallel to `rings`.
     pub cells: Vec<Cell>,
+    /// The growth pressure each cell pushes with, parallel to `cells`: set
+    /// by the growth law ([`crate::growth::set_pressures`]) before every
+    /// force evaluation. Not saved: it is a function of the state.
+    pub pressure: Vec<f64>,
     /// Next unused cell id.
     pub next_id: u64,
     /// Simulated time.

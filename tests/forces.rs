@@ -45,6 +45,9 @@ fn configuration(kind: DomainKind) -> (Tissue, Model) {
     }
     let cell = t.new_cell(0, 0, None, None);
     t.push_cell(cell, &folded, &vec![DVec2::ZERO; 32]);
+    // A pressure of its own for each cell (the growth law's output), so
+    // that a force read from another cell's pressure, or its type's, fails.
+    t.pressure = vec![31.1, 17.5, 44.0];
     (t, model)
 }
 
@@ -115,6 +118,7 @@ fn internal_forces_of_an_isolated_ring_sum_to_zero() {
         .collect();
     let cell = t.new_cell(1, 0, None, None);
     t.push_cell(cell, &ring, &vel);
+    cedem::growth::set_pressures(&mut t, &m);
     let mut m0 = m.clone();
     m0.drag = 0.0; // drag is external: the medium
     let nl = list(&t, &m0);

@@ -35,6 +35,8 @@ pub enum Allowed {
     Finite,
     /// A number in `[0, 1]`.
     Fraction,
+    /// A finite number, 1 or greater.
+    AtLeastOne,
     /// A number in `(0, 1]`.
     PositiveFraction,
     /// A number greater than 0 and at least `run.dt`.
@@ -72,6 +74,7 @@ impl Allowed {
             Allowed::NonNegative => "≥ 0".into(),
             Allowed::Finite => "any finite number".into(),
             Allowed::Fraction => "0 … 1".into(),
+            Allowed::AtLeastOne => "≥ 1".into(),
             Allowed::PositiveFraction => "> 0 and ≤ 1".into(),
             Allowed::AtLeastDt => "≥ `run.dt`".into(),
             Allowed::ZeroOrAtLeastDt => "0, or ≥ `run.dt`".into(),
@@ -402,6 +405,49 @@ pub const KEYS: &[Key] = &[
         "time",
         NonNegative,
         "How long a cell must stay collapsed to be removed.",
+    ),
+    // [growth]
+    key(
+        "growth.law",
+        "",
+        Choice(&["constant", "quiescence", "stretch", "osmotic"]),
+        "How a cell's growth pressure depends on its state, the same law for every type: `constant` (its type's `P` always), `quiescence` (`P` fades once the cell has not divided for a while), `stretch` (a stretched membrane pushes harder), `osmotic` (`P` inversely proportional to the area). docs/growth-study.md.",
+    ),
+    key(
+        "growth.active_time",
+        "time",
+        NonNegative,
+        "`quiescence`: time after birth at full pressure `P`.",
+    ),
+    key(
+        "growth.fade_time",
+        "time",
+        NonNegative,
+        "`quiescence`: time over which the pressure then falls linearly to `floor · P`; 0 = at once.",
+    ),
+    key(
+        "growth.floor",
+        "",
+        Fraction,
+        "`quiescence`: the pressure of a quiescent cell, as a fraction of `P`.",
+    ),
+    key(
+        "growth.stretch_gain",
+        "",
+        NonNegative,
+        "`stretch`: `β` in `P (1 + β max(0, L/L_rest − 1))`, `L` the perimeter, `L_rest = N_b l0`.",
+    ),
+    key(
+        "growth.max_factor",
+        "",
+        AtLeastOne,
+        "`stretch`, `osmotic`: the largest pressure a cell reaches, in units of its type's `P`.",
+    ),
+    key(
+        "growth.reference_area",
+        "length²",
+        Positive,
+        "`osmotic`: the area `A_ref` at which the pressure is `P`; `P A_ref / A` elsewhere.",
     ),
     // [initial]
     key(
@@ -740,6 +786,7 @@ mod tests {
             NonNegative => vec!["-1", "nan", "inf"],
             Finite => vec!["nan", "inf"],
             Fraction => vec!["-0.1", "1.5"],
+            AtLeastOne => vec!["0.5", "nan", "inf"],
             PositiveFraction => vec!["0", "1.5"],
             AtLeastDt => vec!["0", "0.00005"],
             ZeroOrAtLeastDt => vec!["-1", "0.00005"],
@@ -767,6 +814,7 @@ mod tests {
             NonNegative => vec!["0", "2"],
             Finite => vec!["-30", "0", "400"],
             Fraction => vec!["0", "1"],
+            AtLeastOne => vec!["1", "3"],
             PositiveFraction => vec!["0.01", "1"],
             AtLeastDt => vec!["0.0001", "0.1"],
             ZeroOrAtLeastDt => vec!["0", "0.0001"],

@@ -27,6 +27,8 @@ pub struct Scenario {
     pub division: Division,
     /// Removal of cells that stay collapsed (off by default).
     pub death: Death,
+    /// How a cell's growth pressure depends on its state (the growth law).
+    pub growth: Growth,
     /// The initial state.
     pub initial: Initial,
     /// Measurements.
@@ -44,6 +46,7 @@ impl Default for Scenario {
             cell_type: vec![CellType::stiff(), CellType::soft()],
             division: Division::default(),
             death: Death::default(),
+            growth: Growth::default(),
             initial: Initial::default(),
             measure: Measure::default(),
         }
@@ -340,6 +343,65 @@ impl Default for Death {
             enabled: false,
             area: 0.2,
             duration: 0.5,
+        }
+    }
+}
+
+/// The growth laws: how the pressure a cell pushes with depends on its
+/// state (`crate::growth`; docs/growth-study.md).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum GrowthLawKind {
+    /// Every cell pushes with its type's `P` at all times (MODEL.md §2.2).
+    Constant,
+    /// Full `P` for `active_time` after birth, then falling linearly over
+    /// `fade_time` to `floor · P`: a cell that has stopped cycling loses
+    /// its push (quiescence).
+    Quiescence,
+    /// `P (1 + stretch_gain · max(0, L/L_rest − 1))`, at most
+    /// `max_factor · P`: a stretched membrane pushes harder
+    /// (stretch-activated growth).
+    Stretch,
+    /// `P · reference_area / A`, at most `max_factor · P`: a fixed amount
+    /// of osmolyte, so a squeezed cell pushes harder (osmotic pressure).
+    Osmotic,
+}
+
+/// The growth law and its parameters, the same for every cell type (the
+/// paper: cells are "identical in all other ways except their stiffness").
+/// Each law multiplies the type's pressure `P` by a factor of the cell's
+/// state; the parameters of the other laws are ignored.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Growth {
+    /// `constant`, `quiescence`, `stretch` or `osmotic`.
+    pub law: GrowthLawKind,
+    /// Quiescence: time after birth at full pressure [time].
+    pub active_time: f64,
+    /// Quiescence: time over which the pressure then falls to the floor
+    /// [time]; 0 = at once.
+    pub fade_time: f64,
+    /// Quiescence: the pressure left to a quiescent cell, as a fraction of `P`.
+    pub floor: f64,
+    /// Stretch: pressure rise per unit strain of the perimeter over its rest
+    /// length `N_b l0` [1].
+    pub stretch_gain: f64,
+    /// Stretch and osmotic: the largest pressure, in units of `P` [1].
+    pub max_factor: f64,
+    /// Osmotic: the area at which a cell pushes with `P` [length²].
+    pub reference_area: f64,
+}
+
+impl Default for Growth {
+    fn default() -> Self {
+        Growth {
+            law: GrowthLawKind::Constant,
+            active_time: 0.4,
+            fade_time: 0.4,
+            floor: 0.5,
+            stretch_gain: 2.0,
+            max_factor: 3.0,
+            reference_area: 1.0,
         }
     }
 }

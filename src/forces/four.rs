@@ -574,7 +574,6 @@ unsafe fn own_terms<const LOADS: bool>(
         };
         let k = per_type(|t| t.stiffness);
         let l0 = per_type(|t| t.rest_length);
-        let pressure = per_type(|t| t.pressure);
 
         // Bonds, each computed once (as in `wide::eight`): only the lanes
         // whose prev is elsewhere or of another type compute their own.
@@ -624,6 +623,16 @@ unsafe fn own_terms<const LOADS: bool>(
         // Pressure: `0.5 P (s_y, −s_x)` with `s = x_next − x_prev`.
         let (sx, sy) = (_mm256_sub_pd(xn, xp), _mm256_sub_pd(yn, yp));
         if sw.pressure {
+            // Each bead's cell's pressure: one broadcast where the four
+            // beads are of one ring (rings are contiguous, so the first and
+            // the last bead decide), else lane by lane.
+            let cell = |l: usize| *e.bead_cell.get_unchecked(i0 + l) as usize;
+            let p = |l: usize| *e.pressure.get_unchecked(cell(l));
+            let pressure = if cell(0) == cell(3) {
+                _mm256_set1_pd(p(0))
+            } else {
+                _mm256_setr_pd(p(0), p(1), p(2), p(3))
+            };
             let hp = _mm256_mul_pd(_mm256_set1_pd(0.5), pressure);
             fx = _mm256_add_pd(fx, _mm256_mul_pd(hp, sy));
             fy = _mm256_add_pd(fy, _mm256_mul_pd(hp, neg(sx)));

@@ -341,11 +341,17 @@ fn kernel(
         next,
         rings,
         cells,
+        pressure: cell_pressure,
         step,
         ..
     } = tissue;
     let (pos, bead_cell, bead_type, prev, next) = (&*pos, &*bead_cell, &*bead_type, &*prev, &*next);
-    let (rings, cells, step) = (&*rings, &*cells, *step);
+    let (rings, cells, cell_pressure, step) = (&*rings, &*cells, &*cell_pressure, *step);
+    assert_eq!(
+        cell_pressure.len(),
+        cells.len(),
+        "the cells' growth pressures are not set (growth::set_pressures)"
+    );
     let nt = model.types.len();
     let domain = model.domain;
     let rc2 = model.contact_range().powi(2);
@@ -372,7 +378,7 @@ fn kernel(
                 + bonds::damping_force(xn - xi, vel[inx] - vi, model.bond_damping);
         }
         if terms.pressure {
-            f += pressure::force(xn - xp, tp.pressure);
+            f += pressure::force(xn - xp, cell_pressure[c as usize]);
         }
         if model.bending != 0.0 {
             let (ipp, inn) = (prev[ip] as usize, next[inx] as usize);
@@ -458,6 +464,7 @@ fn kernel(
         adhesion,
         friction,
         type_params8,
+        pressure: cell_pressure,
         nt,
         repulsion_stiffness: model.repulsion_stiffness,
         repulsion_range: model.repulsion_range,
@@ -695,7 +702,9 @@ fn flat_mut(v: &mut [DVec2]) -> &mut [f64] {
 }
 
 /// Total potential energy of the conservative terms (bonds, pressure,
-/// contacts, self-repulsion, bending, walls), for tests.
+/// contacts, self-repulsion, bending, walls), for tests; each cell's
+/// pressure is taken as set ([`Tissue::pressure`]), so that the kernel's
+/// forces are minus its gradient at fixed pressures.
 pub fn potential_energy(tissue: &Tissue, model: &Model, nl: &NeighbourList) -> f64 {
     let nt = model.types.len();
     let mut e = 0.0;
@@ -710,7 +719,7 @@ pub fn potential_energy(tissue: &Tissue, model: &Model, nl: &NeighbourList) -> f
                 tp.rest_length,
             );
         }
-        e += pressure::energy(crate::geometry::signed_area(ring), tp.pressure);
+        e += pressure::energy(crate::geometry::signed_area(ring), tissue.pressure[c]);
         if model.bending != 0.0 {
             e += bending::energy(ring, model.bending);
         }

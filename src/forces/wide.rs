@@ -53,9 +53,11 @@ pub(super) struct Eight<'a> {
     /// Per type pair (`ti·nt + tj`): adhesion stiffness, friction.
     pub adhesion: PairTable<'a>,
     pub friction: PairTable<'a>,
-    /// Each type's stiffness, rest length and pressure, zero-padded to one
-    /// register each, when there are at most 8 types.
-    pub type_params8: Option<[[f64; 8]; 3]>,
+    /// Each type's stiffness and rest length, zero-padded to one register
+    /// each, when there are at most 8 types.
+    pub type_params8: Option<[[f64; 8]; 2]>,
+    /// Each cell's growth pressure ([`crate::tissue::Tissue::pressure`]).
+    pub pressure: &'a [f64],
     /// Number of types.
     pub nt: usize,
     pub repulsion_stiffness: f64,
@@ -253,13 +255,13 @@ pub(super) fn uniform(t: &[f64]) -> Option<f64> {
     t.iter().all(|x| x.to_bits() == v.to_bits()).then_some(v)
 }
 
-/// Each type's stiffness, rest length and pressure, zero-padded to 8 (for
-/// one register each), for at most 8 types; `None` for more.
-pub(super) fn small_type_params(types: &[crate::model::TypeParams]) -> Option<[[f64; 8]; 3]> {
+/// Each type's stiffness and rest length, zero-padded to 8 (for one
+/// register each), for at most 8 types; `None` for more.
+pub(super) fn small_type_params(types: &[crate::model::TypeParams]) -> Option<[[f64; 8]; 2]> {
     (types.len() <= 8).then(|| {
-        let mut a = [[0.0f64; 8]; 3];
+        let mut a = [[0.0f64; 8]; 2];
         for (t, tp) in types.iter().enumerate() {
-            (a[0][t], a[1][t], a[2][t]) = (tp.stiffness, tp.rest_length, tp.pressure);
+            (a[0][t], a[1][t]) = (tp.stiffness, tp.rest_length);
         }
         a
     })
@@ -727,23 +729,40 @@ pub(super) unsafe fn eight(
         );
         let (xp, yp) = neighbours_along(e.fetch, e.pos, i0, -1, prev, beads);
         let (xn, yn) = neighbours_along(e.fetch, e.pos, i0, 1, next, beads);
-        // Each bead's type's K, l0 and P: a permutation of the per-type
+        // Each bead's type's K and l0: a permutation of the per-type
         // registers for up to 8 types, else read lane by lane.
-        let (k, l0, pressure) = match &e.type_params8 {
-            Some([k, l0, p]) => {
+        let (k, l0) = match &e.type_params8 {
+            Some([k, l0]) => {
                 let t = _mm512_cvtepu32_epi64(ti);
                 let pick = |v: &[f64; 8]| _mm512_permutexvar_pd(t, _mm512_loadu_pd(v.as_ptr()));
-                (pick(k), pick(l0), pick(p))
+                (pick(k), pick(l0))
             }
             None => {
-                let (mut kt, mut lt, mut pt) = ([0.0f64; 8], [0.0f64; 8], [0.0f64; 8]);
+                let (mut kt, mut lt) = ([0.0f64; 8], [0.0f64; 8]);
                 for l in 0..8 {
                     let tp = &e.types[e.bead_type[i0 + l] as usize];
-                    (kt[l], lt[l], pt[l]) = (tp.stiffness, tp.rest_length, tp.pressure);
+                    (kt[l], lt[l]) = (tp.stiffness, tp.rest_length);
                 }
                 let load = |v: &[f64; 8]| _mm512_loadu_pd(v.as_ptr());
-                (load(&kt), load(&lt), load(&pt))
+                (load(&kt), load(&lt))
             }
+        };
+        // Each bead's cell's pressure: one broadcast where the eight beads
+        // are of one ring (rings are contiguous, so the first and the last
+        // bead decide), else lane by lane.
+        let pressure = if e.pressure_on {
+            let (c0, c7) = (e.bead_cell[i0], e.bead_cell[i0 + 7]);
+            if c0 == c7 {
+                _mm512_set1_pd(e.pressure[c0 as usize])
+            } else {
+                let mut pt = [0.0f64; 8];
+                for (l, p) in pt.iter_mut().enumerate() {
+                    *p = e.pressure[e.bead_cell[i0 + l] as usize];
+                }
+                _mm512_loadu_pd(pt.as_ptr())
+            }
+        } else {
+            zero
         };
 
         // Bonds: `spring_force_pair(xp − xi, xn − xi, K, l0)`, each bond
