@@ -202,6 +202,15 @@ enum Command {
         /// Worker threads per run (default: all cores).
         #[arg(long, default_value_t = 0)]
         threads: usize,
+        /// Override a key of the stiff/soft runs (Figs. 3–7): --set growth.law=constant (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Seed of the stiff/soft runs (default: the scenarios' own).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Only the stiff/soft runs and claims 1–6 with each run's integrity (OUT/claims.json, OUT/claims.md), no figures: one point of a study.
+        #[arg(long)]
+        claims_only: bool,
     },
 }
 
@@ -488,6 +497,9 @@ fn main() -> ExitCode {
             quick,
             scenarios,
             threads,
+            set,
+            seed,
+            claims_only,
         } => {
             let stop = stop_on_signal();
             let opts = cedem::figures::FigureOptions {
@@ -501,7 +513,14 @@ fn main() -> ExitCode {
                 threads,
                 progress: !quiet,
                 stop,
+                overrides: set,
+                seed,
+                claims_only,
             };
+            if let Err(e) = cedem::figures::check(&opts) {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
             match cedem::figures::figures(&opts) {
                 Ok(report) => {
                     tracing::info!("figures: done; see {}", report.display());

@@ -728,6 +728,9 @@ fn figures_smoke() {
         threads: 2,
         progress: false,
         stop: Default::default(),
+        overrides: Vec::new(),
+        seed: None,
+        claims_only: false,
     };
     let report = figures(&opts).unwrap();
     let mut names: Vec<String> = Vec::new();

@@ -248,7 +248,11 @@ pub fn validate(s: &Scenario) -> Vec<Problem> {
             ),
         );
     }
-    c.positive("growth.reference_area", g.reference_area, "the reference area");
+    c.positive(
+        "growth.reference_area",
+        g.reference_area,
+        "the reference area",
+    );
 
     let ini = &s.initial;
     c.non_negative("initial.area", ini.area, "the initial area");

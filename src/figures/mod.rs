@@ -23,7 +23,7 @@ use crate::analysis::claims::{self, Claim, Measured, SoftGrowth};
 use crate::analysis::dist::{self, Bins};
 use crate::analysis::read::{self, RunData};
 use crate::analysis::shapes;
-use crate::config::{self, InitialKind, Scenario};
+use crate::config::{self, GrowthLawKind, InitialKind, Scenario};
 use crate::output::plot::{self, ColourBy, ColourMap, Snapshot};
 use crate::output::tables::write_atomic;
 use crate::runner::{self, Outcome, RunOptions};
@@ -32,6 +32,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
+use tissue::TissueRuns;
+
+mod tissue;
 
 /// How big the runs are.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -60,6 +63,15 @@ pub struct FigureOptions {
     pub progress: bool,
     /// Set to stop (Ctrl-C).
     pub stop: Arc<AtomicBool>,
+    /// `--set KEY=VALUE` overrides of the stiff/soft runs (Figs. 3–7),
+    /// applied after `--quick`'s.
+    pub overrides: Vec<String>,
+    /// The seed of the stiff/soft runs (`None`: the scenarios' own).
+    pub seed: Option<u64>,
+    /// Only the stiff/soft runs and their claims with the integrity of each
+    /// run (`claims.json`), no figure: one point of a study
+    /// (docs/growth-study.md).
+    pub claims_only: bool,
 }
 
 /// One experiment to run.
@@ -71,6 +83,9 @@ pub struct RunSpec {
     pub file: &'static str,
     /// Run for 10 division cycles (`run.duration = 10·division.interval`).
     pub ten_cycles: bool,
+    /// One of the stiff/soft experiments (Figs. 3–7), which `--set`,
+    /// `--seed` and the constant-law comparison apply to.
+    pub stiff_soft: bool,
 }
 
 /// The runs behind the figures.
@@ -78,46 +93,55 @@ pub const RUNS: [RunSpec; 9] = [
     RunSpec {
         name: "filament-parallel",
         file: "filament-parallel.toml",
+        stiff_soft: false,
         ten_cycles: false,
     },
     RunSpec {
         name: "filament-accelerating",
         file: "filament-accelerating.toml",
+        stiff_soft: false,
         ten_cycles: false,
     },
     RunSpec {
         name: "clusters-perpendicular",
         file: "clusters-perpendicular.toml",
+        stiff_soft: false,
         ten_cycles: false,
     },
     RunSpec {
         name: "filament-constant-rotation",
         file: "filament-constant-rotation.toml",
+        stiff_soft: false,
         ten_cycles: false,
     },
     RunSpec {
         name: "mixture",
         file: "mixture.toml",
+        stiff_soft: true,
         ten_cycles: false,
     },
     RunSpec {
         name: "mixture-10cycles",
         file: "mixture.toml",
+        stiff_soft: true,
         ten_cycles: true,
     },
     RunSpec {
         name: "mixture-friction-10cycles",
         file: "mixture-friction.toml",
+        stiff_soft: true,
         ten_cycles: true,
     },
     RunSpec {
         name: "inclusion",
         file: "inclusion.toml",
+        stiff_soft: true,
         ten_cycles: false,
     },
     RunSpec {
         name: "inclusion-friction",
         file: "inclusion-friction.toml",
+        stiff_soft: true,
         ten_cycles: false,
     },
 ];
@@ -170,16 +194,42 @@ fn load(path: &Path, overrides: &[String]) -> Result<Scenario, String> {
     })
 }
 
-/// The resolved scenario of a run and the overrides applied to it.
-pub fn resolve(spec: &RunSpec, opts: &FigureOptions) -> Result<(Scenario, Vec<String>), String> {
+/// The resolved scenario of a run and the overrides applied to it: those
+/// of the scale, then, for the stiff/soft runs, `opts`' own (`--set`,
+/// `--seed`) and `extra`; "10 division cycles" is counted in the division
+/// interval of the scenario with those overrides.
+pub fn resolve(
+    spec: &RunSpec,
+    opts: &FigureOptions,
+    extra: &[String],
+) -> Result<(Scenario, Vec<String>), String> {
     let path = opts.scenarios.join(spec.file);
-    let base = load(&path, &[])?;
+    let mut user = Vec::new();
+    if spec.stiff_soft {
+        user.extend(opts.overrides.iter().cloned());
+        if let Some(seed) = opts.seed {
+            user.push(format!("run.seed={seed}"));
+        }
+        user.extend(extra.iter().cloned());
+    }
+    let base = load(&path, &user)?;
     let mut o = quick_overrides(&base, opts.scale);
+    o.extend(user);
     if spec.ten_cycles && opts.scale != Scale::Smoke {
         o.push(format!("run.duration={:?}", 10.0 * base.division.interval));
         o.push("run.stop_at_confluence=false".into());
     }
     Ok((load(&path, &o)?, o))
+}
+
+/// Resolves every run's scenario with the options' overrides, so that a
+/// bad `--set` is refused (naming the scenario file, the key and what is
+/// allowed) before anything runs.
+pub fn check(opts: &FigureOptions) -> Result<(), String> {
+    for spec in RUNS.iter().filter(|s| !opts.claims_only || s.stiff_soft) {
+        resolve(spec, opts, &[]).map_err(|e| format!("{}: {e}", spec.file))?;
+    }
+    Ok(())
 }
 
 /// What happened to one run.
@@ -221,10 +271,16 @@ pub fn reusable(dir: &Path, scenario: &Scenario) -> bool {
     ended && read::load_scenario(&dir.join("scenario.toml")).is_ok_and(|s| &s == scenario)
 }
 
-/// Runs (or reuses) one experiment.
-fn ensure_run(spec: &RunSpec, opts: &FigureOptions) -> Result<RunRecord, String> {
-    let (scenario, overrides) = resolve(spec, opts)?;
-    let dir = opts.out.join("runs").join(spec.name);
+/// Runs (or reuses) one experiment into `runs/<name>` under `opts.out`,
+/// with `extra` overrides if it is a stiff/soft run ([`resolve`]).
+fn ensure_run(
+    spec: &RunSpec,
+    opts: &FigureOptions,
+    runs: &str,
+    extra: &[String],
+) -> Result<RunRecord, String> {
+    let (scenario, overrides) = resolve(spec, opts, extra)?;
+    let dir = opts.out.join(runs).join(spec.name);
     let reused = reusable(&dir, &scenario);
     if !reused {
         if opts.progress {
@@ -371,12 +427,32 @@ struct Written {
 /// Runs everything and writes the figures and `report.md` into
 /// `opts.out`; returns the path of the report.
 pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
+    if opts.claims_only {
+        return tissue::claims_only(opts);
+    }
     let started = Instant::now();
     let out = &opts.out;
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let mut records = Vec::new();
-    for spec in &RUNS {
-        records.push(ensure_run(spec, opts)?);
+    for spec in RUNS.iter().filter(|s| !s.stiff_soft) {
+        records.push(ensure_run(spec, opts, "runs", &[])?);
+    }
+    let t5 = TissueRuns::ensure(opts, "runs", &[])?;
+    // The same experiments with MODEL.md's constant pressure, for the
+    // report's comparison, where the scenarios use another growth law.
+    let law = t5.mix.run.scenario.growth.law;
+    let constant = if law == GrowthLawKind::Constant {
+        None
+    } else {
+        Some(TissueRuns::ensure(
+            opts,
+            "runs-constant-law",
+            &["growth.law=\"constant\"".to_string()],
+        )?)
+    };
+    records.extend(t5.records.iter().cloned());
+    if let Some(c) = &constant {
+        records.extend(c.records.iter().cloned());
     }
     let sim_wall = started.elapsed().as_secs_f64();
     let rec = |name: &str| {
@@ -455,9 +531,9 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
     }
 
     // Fig. 3: the mixture to confluence.
-    let mix = load_run(rec("mixture"), true)?;
+    let mix = &t5.mix;
     plot::save(
-        &snap(&mix, &mix.first, "Fig. 3a: initial state".into()),
+        &snap(mix, &mix.first, "Fig. 3a: initial state".into()),
         &out.join("fig3a"),
     )?;
     add(
@@ -504,14 +580,11 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
             claims::num(fmap.grid.bin[0])
         ),
     );
-    claims_out.push(claims::claim1(mix.measured()));
-    claims_out.push(claims::claim2(mix.measured()));
 
     // Figs. 4, 5: ten division cycles at μ = 0 and 20.
-    let m0 = load_run(rec("mixture-10cycles"), false)?;
-    let m20 = load_run(rec("mixture-friction-10cycles"), false)?;
+    let (m0, m20) = (&t5.m0, &t5.m20);
     plot::save(
-        &snap(&m0, &m0.first, "Fig. 4a: initial state".into()),
+        &snap(m0, &m0.first, "Fig. 4a: initial state".into()),
         &out.join("fig4a"),
     )?;
     add(
@@ -522,7 +595,7 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
         ),
     );
     plot::save(
-        &snap(&m0, &m0.at, "Fig. 4b: μ = 0, 10 division cycles".into()),
+        &snap(m0, &m0.at, "Fig. 4b: μ = 0, 10 division cycles".into()),
         &out.join("fig4b"),
     )?;
     add(
@@ -530,7 +603,7 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
         format!("Fig. 4b) μ = 0 after 10 division cycles; {}.", m0.note),
     );
     plot::save(
-        &snap(&m20, &m20.at, "Fig. 4c: μ = 20, 10 division cycles".into()),
+        &snap(m20, &m20.at, "Fig. 4c: μ = 20, 10 division cycles".into()),
         &out.join("fig4c"),
     )?;
     add(
@@ -584,21 +657,12 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
             claims::FORCE_BINS
         ),
     );
-    claims_out.push(claims::claim3(m0.measured(), m20.measured()));
-    claims_out.push(claims::claim4(m0.measured(), m20.measured()));
-    claims_out.push(claims::claim6(
-        "6a",
-        "mixture, 10 division cycles, Fig. 5b",
-        m0.measured(),
-        m20.measured(),
-    ));
 
     // Figs. 6, 7: the soft inclusion.
-    let i0 = load_run(rec("inclusion"), true)?;
-    let i20 = load_run(rec("inclusion-friction"), true)?;
+    let (i0, i20) = (&t5.i0, &t5.i20);
     let letters = [
-        ("a", "c", "e", "g", &i0, "μ = 0"),
-        ("b", "d", "f", "h", &i20, "μ = 20"),
+        ("a", "c", "e", "g", i0, "μ = 0"),
+        ("b", "d", "f", "h", i20, "μ = 20"),
     ];
     for (ini, conf, size, force, l, mu) in letters {
         let seed = l.run.scenario.run.seed;
@@ -659,7 +723,7 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
     let fi20: Vec<f64> = i20.at.frame.cells.iter().map(|c| c.contact_force).collect();
     let imax = dist::max(&fi0).max(dist::max(&fi20));
     let i_bins = claims::force_histogram(i0.measured(), imax).bins;
-    for (fig, l, mu) in [("fig7a", &i0, "μ = 0"), ("fig7b", &i20, "μ = 20")] {
+    for (fig, l, mu) in [("fig7a", i0, "μ = 0"), ("fig7b", i20, "μ = 20")] {
         let mut series = analyze::by_type(&l.at.frame, &l.run.model, |c| c.contact_force);
         series.push((
             "all cells".into(),
@@ -683,23 +747,29 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
             ),
         );
     }
-    let t = i0.at.frame.time.min(i20.at.frame.time);
-    claims_out.push(claims::claim5(
-        i0.measured(),
-        soft_growth(&i0, t)?,
-        i20.measured(),
-        soft_growth(&i20, t)?,
-    ));
-    claims_out.push(claims::claim6(
-        "6b",
-        "soft inclusion, Fig. 7",
-        i0.measured(),
-        i20.measured(),
-    ));
+    claims_out.extend(t5.claims()?);
     claims_out.sort_by(|a, b| a.id.cmp(&b.id));
+    let compared = match &constant {
+        Some(c) => Some(Compared {
+            law: t5.mix.run.scenario.growth.law,
+            constant: c.claims()?,
+            integrity: c.integrity()?,
+        }),
+        None => None,
+    };
+    let integrity = t5.integrity()?;
 
     let total = started.elapsed().as_secs_f64();
-    let report = report_md(opts, &records, &figs, &claims_out, sim_wall, total);
+    let report = report_md(
+        opts,
+        &records,
+        &figs,
+        &claims_out,
+        &integrity,
+        compared.as_ref(),
+        sim_wall,
+        total,
+    );
     let path = out.join("report.md");
     write_atomic(&path, report.as_bytes())?;
     let cj = serde_json::to_string_pretty(&claims_out).expect("plain JSON") + "\n";
@@ -707,11 +777,34 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
     Ok(path)
 }
 
+/// The claims of the stiff/soft runs under MODEL.md's constant pressure,
+/// beside those of the scenarios' growth law.
+struct Compared {
+    /// The scenarios' law.
+    law: GrowthLawKind,
+    /// Claims 1–6 with `growth.law = "constant"`.
+    constant: Vec<Claim>,
+    /// Those runs' integrity.
+    integrity: Vec<tissue::Integrity>,
+}
+
+/// A claim's verdict in a table cell.
+fn verdict(holds: Option<bool>) -> &'static str {
+    match holds {
+        Some(true) => "yes",
+        Some(false) => "**no**",
+        None => "cannot tell",
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
 fn report_md(
     opts: &FigureOptions,
     records: &[RunRecord],
     figs: &[Written],
     claims_out: &[Claim],
+    integrity: &[tissue::Integrity],
+    compared: Option<&Compared>,
     sim_wall: f64,
     total: f64,
 ) -> String {
@@ -770,6 +863,53 @@ fn report_md(
         )
         .unwrap();
     }
+    writeln!(s, "\n## Integrity of the stiff/soft runs\n").unwrap();
+    writeln!(
+        s,
+        "A claim counts only on runs whose membranes stay whole: fewer than {} crossing \
+         segments per cell and no bond longer than `2 r_R` at every frame (docs/growth-study.md). \
+         `deaths`: cells removed by `[death]` (the paper: parts of the tumour \"driven to \
+         self-inflicted cell death\" at higher friction).\n",
+        claims::num(tissue::CROSSINGS_PER_CELL)
+    )
+    .unwrap();
+    s.push_str(&tissue::integrity_table(integrity));
+    if let Some(c) = compared {
+        let law = serde_json::to_value(c.law)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default();
+        writeln!(
+            s,
+            "\n## The growth law `{law}` against MODEL.md's constant pressure\n\n\
+             The same stiff/soft experiments with `growth.law = \"constant\"` \
+             (`runs-constant-law/`), every other key as above.\n"
+        )
+        .unwrap();
+        writeln!(
+            s,
+            "| # | the paper's statement | `{law}` | `constant` | measured with `constant` |\n|---|---|---|---|---|"
+        )
+        .unwrap();
+        for k in &c.constant {
+            let ours = claims_out
+                .iter()
+                .find(|x| x.id == k.id)
+                .and_then(|x| x.holds);
+            writeln!(
+                s,
+                "| {} | {} | {} | {} | {} |",
+                k.id,
+                k.statement.replace('|', "\\|"),
+                verdict(ours),
+                verdict(k.holds),
+                k.measured.replace('|', "\\|")
+            )
+            .unwrap();
+        }
+        writeln!(s, "\nIntegrity of the constant-law runs:\n").unwrap();
+        s.push_str(&tissue::integrity_table(&c.integrity));
+    }
     writeln!(s, "\n## How the shapes of Fig. 2 are measured\n").unwrap();
     writeln!(
         s,
@@ -799,8 +939,8 @@ fn report_md(
             .unwrap_or_else(|_| "?".into());
         writeln!(
             s,
-            "| `runs/{}` | `{}` | {} | {} | {} | {} | {} |",
-            r.spec.name,
+            "| `{}` | `{}` | {} | {} | {} | {} | {} |",
+            r.dir.strip_prefix(&opts.out).unwrap_or(&r.dir).display(),
             r.spec.file,
             if r.overrides.is_empty() {
                 "none".into()
