@@ -484,6 +484,7 @@ fn frame(cells: &[(u16, f64, f64, f64)], coverage: f64) -> Frame {
             centroid: DVec2::new(k as f64, 0.0),
             circularity: c,
             neighbours: 0,
+            contacts: 0,
             contact_force: f,
             can_divide: true,
         })
@@ -502,6 +503,7 @@ fn frame(cells: &[(u16, f64, f64, f64)], coverage: f64) -> Frame {
         crossings: Vec::new(),
         pair_forces: Vec::new(),
         max_bond: 0.1,
+        sides: vec![Vec::new(); cells.len()],
     }
 }
 

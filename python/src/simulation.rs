@@ -327,7 +327,8 @@ impl PySimulation {
     /// - ``area`` [length²], ``perimeter`` [length] (float64)
     /// - ``centroid`` (float64, ``(n, 2)``): folded into the box when periodic [length]
     /// - ``circularity`` (float64): ``4πA/L²``
-    /// - ``neighbours`` (int64): other cells with a bead within ``r_c``
+    /// - ``neighbours`` (int64): cells sharing a side (docs/analysis.md)
+    /// - ``contacts`` (int64): other cells with a bead within ``r_c``
     /// - ``contact_force`` (float64): ``F_c``, the sum over the cell's beads
     ///   of the magnitude of the contact force from other cells [force]
     /// - ``can_divide`` (bool): whether the cell may still divide
@@ -359,6 +360,7 @@ impl PySimulation {
         )?;
         d.set_item("circularity", array(py, floats(&|m| m.circularity)))?;
         d.set_item("neighbours", array(py, ints(&|m| i64::from(m.neighbours))))?;
+        d.set_item("contacts", array(py, ints(&|m| i64::from(m.contacts))))?;
         d.set_item("contact_force", array(py, floats(&|m| m.contact_force)))?;
         d.set_item(
             "can_divide",

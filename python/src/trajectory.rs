@@ -180,6 +180,11 @@ impl Trajectory {
         let centroid: Vec<[f64; 2]> = r.arrays(k, "log/cells/centroid").map_err(os)?;
         let circularity: Vec<f64> = r.scalars(k, "log/cells/circularity").map_err(os)?;
         let neighbours: Vec<u32> = r.scalars(k, "log/cells/neighbours").map_err(os)?;
+        // Files written before sides were measured hold the contact count
+        // under `neighbours` and have no `contacts` chunk.
+        let contacts: Vec<u32> = r
+            .scalars(k, "log/cells/contacts")
+            .unwrap_or_else(|_| neighbours.clone());
         let contact_force: Vec<f64> = r.scalars(k, "log/cells/contact_force").map_err(os)?;
         let coverage: f64 = r.scalar(k, "log/coverage").map_err(os)?;
 
@@ -223,6 +228,10 @@ impl Trajectory {
         cells.set_item(
             "neighbours",
             array(py, neighbours.iter().map(|&x| i64::from(x)).collect()),
+        )?;
+        cells.set_item(
+            "contacts",
+            array(py, contacts.iter().map(|&x| i64::from(x)).collect()),
         )?;
         cells.set_item("contact_force", array(py, contact_force))?;
 

@@ -17,3 +17,4 @@ pub mod overlap;
 pub mod read;
 pub mod render;
 pub mod shapes;
+pub mod topology;

@@ -365,6 +365,11 @@ pub enum GrowthLawKind {
     /// `P · reference_area / A`, at most `max_factor · P`: a fixed amount
     /// of osmolyte, so a squeezed cell pushes harder (osmotic pressure).
     Osmotic,
+    /// Full `P` while young (`active_time`, then `fade_time`), then
+    /// `P · min(max_factor, floor + stretch_gain · max(0, L/L_rest − 1))`:
+    /// a crowded mature cell stops pushing, a stretched one pushes on
+    /// (density-dependent inhibition of proliferation).
+    Crowding,
 }
 
 /// The growth law and its parameters, the same for every cell type (the
@@ -374,7 +379,7 @@ pub enum GrowthLawKind {
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Growth {
-    /// `constant`, `quiescence`, `stretch` or `osmotic`.
+    /// `constant`, `quiescence`, `stretch`, `osmotic` or `crowding`.
     pub law: GrowthLawKind,
     /// Quiescence: time after birth at full pressure [time].
     pub active_time: f64,

@@ -12,6 +12,7 @@
 //! [`Tissue::pressure`]. Every law is a pure function of the state, so a
 //! checkpoint needs nothing more and a resumed run gets the same bits.
 
+pub mod crowding;
 pub mod osmotic;
 pub mod quiescence;
 pub mod stretch;
@@ -33,6 +34,9 @@ pub enum GrowthLaw {
     Stretch(stretch::Stretch),
     /// [`osmotic::factor`]: `P` inversely proportional to the area.
     Osmotic(osmotic::Osmotic),
+    /// [`crowding::factor`]: full `P` while young, then as hard as the
+    /// membrane is stretched.
+    Crowding(crowding::Crowding),
 }
 
 /// What a law's pressures depend on, and so when they must be set again.
@@ -66,6 +70,18 @@ impl GrowthLaw {
                 reference_area: g.reference_area,
                 max_factor: g.max_factor,
             }),
+            GrowthLawKind::Crowding => GrowthLaw::Crowding(crowding::Crowding {
+                youth: quiescence::Quiescence {
+                    active_time: g.active_time,
+                    fade_time: g.fade_time,
+                    floor: 0.0,
+                },
+                floor: g.floor,
+                stretch: stretch::Stretch {
+                    gain: g.stretch_gain,
+                    max_factor: g.max_factor,
+                },
+            }),
         }
     }
 
@@ -76,6 +92,7 @@ impl GrowthLaw {
             GrowthLaw::Quiescence(_) => "quiescence",
             GrowthLaw::Stretch(_) => "stretch",
             GrowthLaw::Osmotic(_) => "osmotic",
+            GrowthLaw::Crowding(_) => "crowding",
         }
     }
 
@@ -84,7 +101,9 @@ impl GrowthLaw {
         match self {
             GrowthLaw::Constant => Depends::Type,
             GrowthLaw::Quiescence(_) => Depends::Time,
-            GrowthLaw::Stretch(_) | GrowthLaw::Osmotic(_) => Depends::Shape,
+            GrowthLaw::Stretch(_) | GrowthLaw::Osmotic(_) | GrowthLaw::Crowding(_) => {
+                Depends::Shape
+            }
         }
     }
 
@@ -94,13 +113,26 @@ impl GrowthLaw {
             GrowthLaw::Constant => 1.0,
             GrowthLaw::Quiescence(q) => q.factor(tissue.time - tissue.cells[c].birth_time),
             GrowthLaw::Stretch(s) => {
-                let tp = &model.types[tissue.cells[c].type_id as usize];
-                let rest = tissue.ring(c).len() as f64 * tp.rest_length;
-                s.factor(crate::geometry::perimeter(tissue.ring(c)), rest)
+                let (perimeter, rest) = perimeters(tissue, model, c);
+                s.factor(perimeter, rest)
             }
             GrowthLaw::Osmotic(o) => o.factor(tissue.area(c)),
+            GrowthLaw::Crowding(w) => {
+                let (perimeter, rest) = perimeters(tissue, model, c);
+                w.factor(tissue.time - tissue.cells[c].birth_time, perimeter, rest)
+            }
         }
     }
+}
+
+/// Cell `c`'s perimeter and the sum of its bonds' rest lengths, `N_b l0`.
+fn perimeters(tissue: &Tissue, model: &Model, c: usize) -> (f64, f64) {
+    let ring = tissue.ring(c);
+    let tp = &model.types[tissue.cells[c].type_id as usize];
+    (
+        crate::geometry::perimeter(ring),
+        ring.len() as f64 * tp.rest_length,
+    )
 }
 
 /// Sets [`Tissue::pressure`]: each cell's growth pressure in the present
@@ -132,13 +164,13 @@ pub fn set_pressures(tissue: &mut Tissue, model: &Model) {
 /// Potential energy of the growth pressure on a ring of area `area` at
 /// the present state, where the law has one at fixed time (`constant`,
 /// `quiescence`: `−P_c A`; `osmotic`: [`osmotic::energy`]); `None` for
-/// `stretch`, whose force is not a gradient.
+/// `stretch` and `crowding`, whose forces are not gradients.
 pub fn energy(law: &GrowthLaw, type_pressure: f64, age: f64, area: f64) -> Option<f64> {
     match law {
         GrowthLaw::Constant => Some(-type_pressure * area),
         GrowthLaw::Quiescence(q) => Some(-type_pressure * q.factor(age) * area),
         GrowthLaw::Osmotic(o) => Some(o.energy(type_pressure, area)),
-        GrowthLaw::Stretch(_) => None,
+        GrowthLaw::Stretch(_) | GrowthLaw::Crowding(_) => None,
     }
 }
 
@@ -174,6 +206,7 @@ mod tests {
             GrowthLawKind::Quiescence,
             GrowthLawKind::Stretch,
             GrowthLawKind::Osmotic,
+            GrowthLawKind::Crowding,
         ] {
             let mut s = sim(law);
             s.tissue.time = 0.7; // into the fade of the default quiescence

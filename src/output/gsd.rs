@@ -34,7 +34,8 @@
 //! | `log/cells/perimeter` | f64 | n |
 //! | `log/cells/centroid` | f64 | n × 2 (same shifted coordinates) |
 //! | `log/cells/circularity` | f64 | n |
-//! | `log/cells/neighbours` | u32 | n |
+//! | `log/cells/neighbours` | u32 | n (sides) |
+//! | `log/cells/contacts` | u32 | n (bead within `r_c`) |
 //! | `log/cells/contact_force` | f64 | n |
 //! | `log/time` | f64 | 1 |
 //! | `log/coverage` | f64 | 1 |
@@ -271,6 +272,8 @@ impl Trajectory {
         f.write_scalars("log/cells/circularity", c.circularity.iter().copied())
             .map_err(|e| err(&e))?;
         f.write_scalars("log/cells/neighbours", c.neighbours.iter().copied())
+            .map_err(|e| err(&e))?;
+        f.write_scalars("log/cells/contacts", c.contacts.iter().copied())
             .map_err(|e| err(&e))?;
         f.write_scalars("log/cells/contact_force", c.contact_force.iter().copied())
             .map_err(|e| err(&e))?;
@@ -525,6 +528,7 @@ mod tests {
             ("log/cells/centroid", F64, nc, 2),
             ("log/cells/circularity", F64, nc, 1),
             ("log/cells/neighbours", U32, nc, 1),
+            ("log/cells/contacts", U32, nc, 1),
             ("log/cells/contact_force", F64, nc, 1),
             ("log/time", F64, 1, 1),
             ("log/coverage", F64, 1, 1),

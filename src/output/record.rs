@@ -43,8 +43,10 @@ pub struct CellColumns {
     pub centroid: Vec<[f64; 2]>,
     /// `log/cells/circularity` `4πA/L²`.
     pub circularity: Vec<f64>,
-    /// `log/cells/neighbours`.
+    /// `log/cells/neighbours`: cells sharing a side (`measure::sides`).
     pub neighbours: Vec<u32>,
+    /// `log/cells/contacts`: other cells with a bead within `r_c`.
+    pub contacts: Vec<u32>,
     /// `log/cells/contact_force` [force].
     pub contact_force: Vec<f64>,
 }
@@ -183,6 +185,7 @@ impl FrameRecord {
                     .collect(),
                 circularity: cm.iter().map(|c| c.circularity).collect(),
                 neighbours: cm.iter().map(|c| c.neighbours).collect(),
+                contacts: cm.iter().map(|c| c.contacts).collect(),
                 contact_force: cm.iter().map(|c| c.contact_force).collect(),
             },
         })
@@ -228,9 +231,17 @@ impl FrameRecord {
                 centroid: r.arrays("log/cells/centroid")?,
                 circularity: r.scalars("log/cells/circularity")?,
                 neighbours: r.scalars("log/cells/neighbours")?,
+                contacts: Vec::new(),
                 contact_force: r.scalars("log/cells/contact_force")?,
             },
             ..FrameRecord::default()
+        };
+        // Files written before sides were measured hold the contact count
+        // under `neighbours`, and no `contacts`.
+        rec.cells.contacts = if gsd.find_chunk(frame, "log/cells/contacts").is_some() {
+            r.scalars("log/cells/contacts")?
+        } else {
+            rec.cells.neighbours.clone()
         };
         if beads {
             rec.position = r.arrays("particles/position")?;
@@ -278,6 +289,7 @@ impl FrameRecord {
             ("centroid", c.centroid.len()),
             ("circularity", c.circularity.len()),
             ("neighbours", c.neighbours.len()),
+            ("contacts", c.contacts.len()),
             ("contact_force", c.contact_force.len()),
         ];
         for (name, len) in per_cell {

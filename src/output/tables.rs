@@ -72,12 +72,12 @@ pub fn timeseries_row(frame: &Frame, divisions: u64) -> String {
 /// `cells.csv`: one row per cell of the frame.
 pub fn cells_csv(frame: &Frame, model: &Model) -> String {
     let mut s = String::from(
-        "id,type,generation,parent,lineage,age,area,perimeter,circularity,x,y,neighbours,contact_force,can_divide\n",
+        "id,type,generation,parent,lineage,age,area,perimeter,circularity,x,y,neighbours,contacts,contact_force,can_divide\n",
     );
     for c in &frame.cells {
         writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             c.id,
             model.types[c.type_id as usize].name,
             c.generation,
@@ -90,6 +90,7 @@ pub fn cells_csv(frame: &Frame, model: &Model) -> String {
             c.centroid.x,
             c.centroid.y,
             c.neighbours,
+            c.contacts,
             c.contact_force,
             c.can_divide
         )
@@ -102,7 +103,7 @@ pub fn cells_csv(frame: &Frame, model: &Model) -> String {
 pub const CELL_FRAMES_NAME: &str = "cell_frames.csv";
 
 /// Header of `cell_frames.csv`.
-pub const CELL_FRAMES_HEADER: &str = "frame,time,step,id,type,generation,parent,lineage,area,perimeter,centroid_x,centroid_y,circularity,neighbours,contact_force\n";
+pub const CELL_FRAMES_HEADER: &str = "frame,time,step,id,type,generation,parent,lineage,area,perimeter,centroid_x,centroid_y,circularity,neighbours,contacts,contact_force\n";
 
 /// The rows of `cell_frames.csv` for GSD frame `k`: one per cell, in the
 /// order of `log/cells/id`, with the trajectory's values (centroids in box
@@ -127,7 +128,7 @@ pub fn cell_frames_rows(k: u64, rec: &FrameRecord) -> String {
         }
         writeln!(
             s,
-            ",{},{},{},{},{},{},{},{}",
+            ",{},{},{},{},{},{},{},{},{}",
             c.lineage[i],
             c.area[i],
             c.perimeter[i],
@@ -135,6 +136,7 @@ pub fn cell_frames_rows(k: u64, rec: &FrameRecord) -> String {
             c.centroid[i][1],
             c.circularity[i],
             c.neighbours[i],
+            c.contacts[i],
             c.contact_force[i]
         )
         .unwrap();
@@ -261,6 +263,7 @@ mod tests {
                 centroid: vec![[-1.5, 2.0], [0.1, -5.75]],
                 circularity: vec![0.87, 0.5],
                 neighbours: vec![1, 0],
+                contacts: vec![2, 1],
                 contact_force: vec![12.0, 0.0],
             },
             ..FrameRecord::default()
@@ -272,8 +275,8 @@ mod tests {
         let rows = cell_frames_rows(4, &record());
         assert_eq!(
             rows,
-            "4,0.125,20,3,soft,0,,3,2.5,6,-1.5,2,0.87,1,12\n\
-             4,0.125,20,8,stiff,2,3,3,0.3333333333333333,4.25,0.1,-5.75,0.5,0,0\n"
+            "4,0.125,20,3,soft,0,,3,2.5,6,-1.5,2,0.87,1,2,12\n\
+             4,0.125,20,8,stiff,2,3,3,0.3333333333333333,4.25,0.1,-5.75,0.5,0,1,0\n"
         );
         let cols = CELL_FRAMES_HEADER.trim_end().split(',').count();
         for line in rows.lines() {

@@ -17,7 +17,7 @@
 //! - Polygons (`Polys`): one per cell, its beads in ring order
 //!   (counter-clockwise), cells in the order of `log/cells/id`.
 //! - Cell data: `id`, `parent` (−1: none), `lineage` (Int64); `type`
-//!   (type index), `generation`, `neighbours` (Int32); `area`, `perimeter`,
+//!   (type index), `generation`, `neighbours` (sides), `contacts` (Int32); `area`, `perimeter`,
 //!   `circularity`, `contact_force` (Float64). `type` is the active scalar.
 //! - Point data: `velocity` and `contact_force` (Float64, 3 components,
 //!   z = 0; `velocity` is the active vector), `cell_id` (Int64).
@@ -119,6 +119,7 @@ pub fn polydata(rec: &FrameRecord, domain: &Domain) -> Result<Vtk, String> {
         Attribute::DataArray(DataArray::new("perimeter", 1).with_data(c.perimeter.clone())),
         Attribute::DataArray(DataArray::new("circularity", 1).with_data(c.circularity.clone())),
         Attribute::DataArray(DataArray::new("neighbours", 1).with_data(int32(&c.neighbours))),
+        Attribute::DataArray(DataArray::new("contacts", 1).with_data(int32(&c.contacts))),
         Attribute::DataArray(DataArray::new("contact_force", 1).with_data(c.contact_force.clone())),
     ];
     let point = vec![
@@ -455,6 +456,7 @@ mod tests {
         assert_eq!(f64s("circularity"), rec.cells.circularity);
         assert_eq!(f64s("contact_force"), rec.cells.contact_force);
         assert_eq!(i32s("neighbours"), [0, 0]);
+        assert_eq!(i32s("contacts"), [0, 0]);
         let fc: f64 = (0..10).map(|b| t.contact[b].length()).sum();
         assert_eq!(f64s("contact_force")[0], fc);
 

@@ -6,6 +6,8 @@
 //!
 //! Runs at output frames only, never in the step loop.
 
+pub mod sides;
+
 use crate::geometry;
 use crate::model::Model;
 use crate::neighbours::{NeighbourList, PairRule};
@@ -36,8 +38,11 @@ pub struct CellMeasure {
     pub centroid: DVec2,
     /// Circularity `4πA/L²`.
     pub circularity: f64,
-    /// Number of other cells with a bead within `r_c` of one of this cell's beads.
+    /// Number of cells it shares a side with ([`sides`]): its polygon class.
     pub neighbours: u32,
+    /// Number of other cells with a bead within `r_c` of one of its beads
+    /// (contact, also at a corner).
+    pub contacts: u32,
     /// Contact force `F_c`: sum over beads of |contact force from other cells|.
     pub contact_force: f64,
     /// Whether the cell may still divide.
@@ -77,6 +82,8 @@ pub struct Frame {
     pub pair_forces: Vec<(u32, u32, DVec2)>,
     /// Longest bond in the tissue (bead spacing; should stay below ~`2 r_R`).
     pub max_bond: f64,
+    /// For each cell, the cells it shares a side with ([`sides`]), sorted.
+    pub sides: Vec<Vec<u32>>,
 }
 
 impl Frame {
@@ -142,6 +149,7 @@ pub fn measure(tissue: &Tissue, model: &Model, coverage_resolution: f64) -> Fram
         })
         .collect();
 
+    let side_lists = sides::sides(tissue, model, sides::SideRule::for_model(model));
     let cells: Vec<CellMeasure> = (0..nc)
         .into_par_iter()
         .map(|c| {
@@ -159,7 +167,8 @@ pub fn measure(tissue: &Tissue, model: &Model, coverage_resolution: f64) -> Fram
                 perimeter: geometry::perimeter(ring),
                 centroid: dom.wrap(geometry::centroid(ring)),
                 circularity: geometry::circularity(ring),
-                neighbours: per_cell[c].0.len() as u32,
+                neighbours: side_lists[c].len() as u32,
+                contacts: per_cell[c].0.len() as u32,
                 contact_force: tissue.contact[r].iter().map(|f| f.length()).sum(),
                 can_divide: cell.can_divide,
             }
@@ -198,6 +207,7 @@ pub fn measure(tissue: &Tissue, model: &Model, coverage_resolution: f64) -> Fram
         mean_area_by_type,
         pair_forces,
         max_bond,
+        sides: side_lists,
     }
 }
 
