@@ -31,6 +31,7 @@ pub mod output;
 pub mod random;
 pub mod runner;
 pub mod simulation;
+pub mod sweep;
 pub mod tissue;
 
 /// The version of cedem, recorded in every output.

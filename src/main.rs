@@ -3,7 +3,9 @@
 
 use cedem::config::{self, ConfigError, Scenario};
 use cedem::runner::{self, Outcome, RunOptions};
+use cedem::sweep::{Sweep, SweepError};
 use clap::{Parser, Subcommand};
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -188,6 +190,33 @@ enum Command {
         #[arg(long)]
         overlap: bool,
     },
+    /// Run every point of a grid of scenario values for every seed of a list
+    /// (SPEC.toml: docs/ensembles.md) into DIR/runs/, with DIR/sweep.csv,
+    /// DIR/aggregate.csv and a plot per metric; the same command again goes
+    /// on where it stopped.
+    Sweep {
+        /// The sweep spec (TOML): `scenario`, `seeds`, `[set]`, `[grid]`.
+        #[arg(required_unless_present = "report", conflicts_with = "report")]
+        spec: Option<PathBuf>,
+        /// Output directory (default: out/<spec name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Runs at once (default: the cores over --threads).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// Worker threads of each run (0: one per core); any count gives the same bits.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Start failed runs (blown up, or stopped by an error) again.
+        #[arg(long)]
+        retry_failed: bool,
+        /// Check the spec and every run's scenario, list the runs, run nothing.
+        #[arg(long)]
+        dry_run: bool,
+        /// Rebuild DIR/sweep.csv, DIR/aggregate.csv and DIR/plots/ from DIR's run directories.
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "jobs", "retry_failed", "dry_run"])]
+        report: Option<PathBuf>,
+    },
     /// Run the paper's experiments and write its figures and report.md (claims measured).
     Figures {
         /// Output directory (runs go to OUT/runs/).
@@ -207,7 +236,9 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if let Err(e) = init_logging(cli.log_level.as_deref(), cli.quiet) {
+    // A sweep's runs say what they do in its progress, not each on its own.
+    let runs_quiet = matches!(cli.command, Command::Sweep { .. });
+    if let Err(e) = init_logging(cli.log_level.as_deref(), cli.quiet, runs_quiet) {
         eprintln!("error: {e}");
         return ExitCode::from(2);
     }
@@ -483,6 +514,38 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Command::Sweep {
+            spec,
+            out,
+            jobs,
+            threads,
+            retry_failed,
+            dry_run,
+            report,
+        } => {
+            let stop = stop_on_signal();
+            let opts = cedem::sweep::drive::HereOptions {
+                jobs,
+                threads,
+                retry_failed,
+                progress: !quiet,
+                stop,
+            };
+            match (spec, report) {
+                (_, Some(dir)) => sweep_report(&dir),
+                (Some(spec), None) => {
+                    let out = out.unwrap_or_else(|| {
+                        PathBuf::from("out").join(spec.file_stem().unwrap_or_default())
+                    });
+                    if dry_run {
+                        sweep_dry_run(&spec, &out)
+                    } else {
+                        sweep(&spec, &out, &opts)
+                    }
+                }
+                (None, None) => unreachable!("clap requires SPEC or --report"),
+            }
+        }
         Command::Figures {
             out,
             quick,
@@ -546,8 +609,9 @@ fn exit_status(outcome: &Outcome, dir: &Path) -> ExitCode {
 }
 
 /// Sends `tracing` messages to stderr: the level from `--log-level`, else
-/// `warn` with `--quiet`, else `RUST_LOG`, else `info`.
-fn init_logging(level: Option<&str>, quiet: bool) -> Result<(), String> {
+/// `warn` with `--quiet`, else `RUST_LOG`, else `info` (with `runs_quiet`,
+/// `warn` for the runner's own messages).
+fn init_logging(level: Option<&str>, quiet: bool, runs_quiet: bool) -> Result<(), String> {
     use tracing_subscriber::EnvFilter;
     let filter = match level {
         Some(l)
@@ -563,7 +627,13 @@ fn init_logging(level: Option<&str>, quiet: bool) -> Result<(), String> {
             format!("--log-level {l}: {e}; give error, warn, info, debug, trace or a filter such as cedem=debug")
         })?,
         None if quiet => EnvFilter::new("warn"),
-        None => EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info")),
+        None => EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+            EnvFilter::new(if runs_quiet {
+                "info,cedem::runner=warn"
+            } else {
+                "info"
+            })
+        }),
     };
     tracing_subscriber::fmt()
         .with_env_filter(filter)
@@ -583,23 +653,151 @@ fn base_scenario(path: Option<&Path>) -> Result<Scenario, ExitCode> {
     }
 }
 
+/// Prints scenario (or sweep spec) errors, each naming its file, line and
+/// key with the snippet of the file; returns exit status 2.
+fn report_config_errors(errors: Vec<ConfigError>) -> ExitCode {
+    for e in errors {
+        if e.line.is_some() {
+            // The report's first line names file, line and key; then the snippet.
+            eprintln!("{:?}", miette::Report::new(e));
+        } else {
+            eprintln!("error: {e}");
+            if let Some(h) = &e.help {
+                eprintln!("  help: {h}");
+            }
+        }
+    }
+    ExitCode::from(2)
+}
+
+/// The exit status of a sweep that could not start, after saying why.
+fn sweep_refused(e: SweepError) -> ExitCode {
+    match e {
+        SweepError::Invalid(errors) => report_config_errors(errors),
+        SweepError::Refused(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+        SweepError::Failed(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// `cedem sweep SPEC`: runs what is left of the sweep into `out`.
+fn sweep(spec: &Path, out: &Path, opts: &cedem::sweep::drive::HereOptions) -> ExitCode {
+    let mut sw = match Sweep::open(spec, out) {
+        Ok(s) => s,
+        Err(e) => return sweep_refused(e),
+    };
+    let stopped = match sw.run_here(opts) {
+        Ok(stopped) => stopped,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    let c = sw.counts();
+    let table = out.join(cedem::sweep::table::SWEEP_CSV);
+    if stopped && c.unfinished > 0 {
+        eprintln!(
+            "interrupted: {} of {} runs finished; the stopped runs hold a checkpoint of the state \
+             at the stop and {} what is done; run the same command again to go on",
+            c.finished,
+            c.total,
+            table.display()
+        );
+        return ExitCode::from(130);
+    }
+    tracing::info!(
+        "sweep {}: {} of {} runs finished, {} failed; tables in {} and {}, plots in {}",
+        out.display(),
+        c.finished,
+        c.total,
+        c.failed.len(),
+        table.display(),
+        out.join(cedem::sweep::table::AGGREGATE_CSV).display(),
+        out.join(cedem::sweep::plots::PLOTS_DIR).display()
+    );
+    if c.failed.is_empty() {
+        return ExitCode::SUCCESS;
+    }
+    for (name, why) in c.failed.iter().take(10) {
+        eprintln!("failed: runs/{name}: {why}");
+    }
+    if c.failed.len() > 10 {
+        eprintln!(
+            "failed: … and {} more (see the status column of {})",
+            c.failed.len() - 10,
+            table.display()
+        );
+    }
+    eprintln!(
+        "error: {} of {} runs failed; `cedem sweep {} --out {} --retry-failed` starts them again",
+        c.failed.len(),
+        c.total,
+        spec.display(),
+        out.display()
+    );
+    ExitCode::from(1)
+}
+
+/// `cedem sweep SPEC --dry-run`: checks everything a sweep checks before it
+/// starts, lists the runs with their state and overrides, writes nothing.
+fn sweep_dry_run(spec: &Path, out: &Path) -> ExitCode {
+    use cedem::sweep::{plan::Plan, run::RunState, spec::Spec};
+    let plan = match Spec::read(spec).and_then(|s| Plan::new(s, out)) {
+        Ok(p) => p,
+        Err(e) => return report_config_errors(e),
+    };
+    if let Err(e) = plan.resolve() {
+        return report_config_errors(e);
+    }
+    let mut stdout = std::io::stdout().lock();
+    for run in &plan.runs {
+        let state = RunState::of(&plan.dir(run));
+        let set: Vec<String> = run.overrides.iter().map(|o| format!("--set {o}")).collect();
+        let line = format!(
+            "{}: {}: {}",
+            plan.dir(run).display(),
+            state.name(),
+            set.join(" ")
+        );
+        // A closed pipe (`| head`) ends the listing.
+        if writeln!(stdout, "{line}").is_err() {
+            return ExitCode::SUCCESS;
+        }
+    }
+    tracing::info!("{}: {} runs, ok", spec.display(), plan.runs.len());
+    ExitCode::SUCCESS
+}
+
+/// `cedem sweep --report DIR`: the tables and plots again, from the runs.
+fn sweep_report(dir: &Path) -> ExitCode {
+    let sw = match Sweep::report(dir) {
+        Ok(s) => s,
+        Err(e) => return sweep_refused(e),
+    };
+    if let Err(e) = sw.write_tables(true) {
+        eprintln!("error: {e}");
+        return ExitCode::from(1);
+    }
+    let c = sw.counts();
+    tracing::info!(
+        "sweep {}: {} of {} runs finished, {} failed; tables and plots written again",
+        dir.display(),
+        c.finished,
+        c.total,
+        c.failed.len()
+    );
+    ExitCode::SUCCESS
+}
+
 /// Loads and validates a scenario, including its initial state; prints the
 /// errors and returns exit status 2 on failure.
 fn load(path: &Path, set: &[String]) -> Result<Scenario, ExitCode> {
-    let report = |errors: Vec<ConfigError>| {
-        for e in errors {
-            if e.line.is_some() {
-                // The report's first line names file, line and key; then the snippet.
-                eprintln!("{:?}", miette::Report::new(e));
-            } else {
-                eprintln!("error: {e}");
-                if let Some(h) = &e.help {
-                    eprintln!("  help: {h}");
-                }
-            }
-        }
-        ExitCode::from(2)
-    };
+    let report = report_config_errors;
     let s = config::load_file(path, set).map_err(report)?;
     // An initial state that does not fit is a scenario error too.
     let model = cedem::model::Model::from_scenario(&s);

@@ -27,7 +27,12 @@ Into a directory, and back::
     last = run[-1]
     last.cells["area"], last.positions, run.times
 
-See ``docs/python.md`` for the whole interface.
+Many runs, on this machine or on a Dask cluster::
+
+    table = cedem.sweep("friction.toml", "out/friction")            # a pandas DataFrame
+    table = cedem.sweep("friction.toml", "out/friction", client=client)
+
+See ``docs/python.md`` for the whole interface and ``docs/ensembles.md`` for sweeps.
 """
 
 import json
@@ -36,9 +41,11 @@ import os
 import numpy as np
 
 from ._cedem import BlowUp, Simulation, Trajectory, __version__
+from ._cedem import Sweep as _Sweep
 from ._cedem import run as _run
+from ._cedem import sweep_run as _sweep_run
 
-__all__ = ["BlowUp", "Frame", "Run", "Simulation", "load", "run", "__version__"]
+__all__ = ["BlowUp", "Frame", "Run", "Simulation", "load", "run", "sweep", "__version__"]
 
 
 def run(path, out, overrides=None, seed=None, threads=0, force=False):
@@ -202,3 +209,87 @@ def load(dir):
         OSError: ``dir`` holds no readable run.
     """
     return Run(dir)
+
+
+def _run_one(dir, scenario, threads, retry_failed):
+    """One run of a sweep in its directory: the task a Dask worker runs.
+
+    Resumes the run from its checkpoint when an earlier task left one (a
+    worker that died), and returns the run's status.
+    """
+    return _sweep_run(dir, scenario, threads, retry_failed)
+
+
+def sweep(spec, out, client=None, jobs=0, threads=1, retry_failed=False):
+    """Run the sweep of spec file ``spec`` into directory ``out``, as ``cedem sweep``.
+
+    Every point of the spec's ``[grid]`` for every seed of its ``seeds`` is an
+    ordinary run directory ``out/runs/NAME``; ``out/sweep.csv`` gets a row per
+    run as runs end, ``out/aggregate.csv`` and ``out/plots/`` the mean and
+    standard deviation over the seeds at the end (``docs/ensembles.md``). The
+    same call again skips finished runs and resumes unfinished ones from their
+    checkpoints.
+
+    Args:
+        spec: the sweep spec (TOML): ``scenario``, ``seeds``, ``[set]``, ``[grid]``.
+        out: the sweep's output directory.
+        client: a ``dask.distributed.Client``: each run is then one task on its
+            workers (a ``LocalCluster``, or a Slurm or PBS cluster through
+            ``dask_jobqueue``), which must see ``out`` on a shared file system.
+            A worker that dies loses only its run's progress since the run's last
+            checkpoint: the task runs again elsewhere and resumes from it. A run
+            whose task fails every time is marked ``failed``. ``None``: the runs
+            go on in this process, ``jobs`` at once.
+        jobs: runs at once without a client (0: the cores over ``threads``).
+        threads: worker threads of each run (0: one per core); any count gives
+            the same bits.
+        retry_failed: start runs that failed (blew up, or stopped by an error)
+            again.
+
+    Returns:
+        ``out/sweep.csv`` as a pandas DataFrame.
+
+    Raises:
+        ValueError: a bad spec, or a bad scenario at some grid point, with the
+            message of ``cedem sweep``; nothing is written.
+        FileExistsError: ``out`` holds something other than this sweep (files
+            of its own, a run of another scenario), or another process is
+            running a sweep in it.
+        KeyboardInterrupt: Ctrl-C; without a client the running runs write a
+            checkpoint and stop; with one the tasks not yet started are
+            cancelled (those running finish their run).
+    """
+    import pandas as pd
+
+    out = os.fspath(out)
+    s = _Sweep(os.fspath(spec), out)
+    try:
+        if client is None:
+            s.run_here(jobs, threads, retry_failed)
+        else:
+            _sweep_on(client, s, threads, retry_failed)
+    finally:
+        s.close()
+    return pd.read_csv(os.path.join(out, "sweep.csv"))
+
+
+def _sweep_on(client, s, threads, retry_failed):
+    """The runs of sweep ``s`` as tasks of the Dask ``client``; the tables as they end."""
+    from distributed import as_completed
+
+    futures = {}
+    for i, dir, scenario in s.todo(retry_failed):
+        futures[client.submit(_run_one, dir, scenario, threads, retry_failed, pure=False)] = i
+    try:
+        for f in as_completed(futures):
+            i = futures[f]
+            try:
+                f.result()
+                s.refresh(i)
+            except Exception as e:  # e.g. KilledWorker: its worker died every time
+                s.mark_failed(i, f"the task failed on the cluster: {type(e).__name__}: {e}")
+            s.write_tables()
+    except BaseException:
+        client.cancel(list(futures))
+        raise
+    s.write_tables(all=True)

@@ -1,11 +1,13 @@
 //! `cedem._cedem`: the compiled part of the Python package `cedem`. A thin
 //! layer over the `cedem` crate: loading a scenario with overrides, stepping
 //! a [`cedem::simulation::Simulation`], copying its state into numpy arrays,
-//! running into a directory and reading a finished run back. The physics,
+//! running into a directory, reading a finished run back, and the pieces of
+//! a sweep (`cedem.sweep`). The physics,
 //! the schedule and the measures are the crate's; nothing here computes any.
 
 mod convert;
 mod simulation;
+mod sweep;
 mod trajectory;
 
 use cedem::config::{self, ConfigError, Scenario};
@@ -70,5 +72,7 @@ fn _cedem(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<simulation::PySimulation>()?;
     m.add_class::<trajectory::Trajectory>()?;
     m.add_function(wrap_pyfunction!(trajectory::run, m)?)?;
+    m.add_class::<sweep::PySweep>()?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_run, m)?)?;
     Ok(())
 }

@@ -43,6 +43,22 @@ impl ConfigError {
         }
     }
 
+    /// An error found outside the scenario loader in a file of the same
+    /// kind (a sweep spec): at byte `span` of `text`, the contents of the
+    /// file `origin`, about `key`, with a hint.
+    pub fn in_file(
+        origin: &str,
+        text: &str,
+        span: Option<Range<usize>>,
+        key: Option<String>,
+        message: String,
+        help: Option<String>,
+    ) -> Self {
+        ConfigError::new(origin, key, message)
+            .help(help)
+            .at(text, span)
+    }
+
     fn at(mut self, text: &str, span: Option<Range<usize>>) -> Self {
         if let Some(sp) = span.clone() {
             let start = sp.start.min(text.len());
