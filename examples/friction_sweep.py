@@ -1,24 +1,23 @@
 #!/usr/bin/env python3
-"""Sweep the inter-membrane friction μ and plot the final cell count against it.
+"""Sweep the inter-membrane friction μ with cedem.sweep and plot the final cell count against it.
 
     python examples/friction_sweep.py                 # μ = 0, 5, 10, 20 on scenarios/mixture.toml
     python examples/friction_sweep.py --quick         # a small tissue, seconds
     python examples/friction_sweep.py --mu 0,10,20 --seeds 3 --duration 1.0
+    python examples/friction_sweep.py --scheduler tcp://HOST:8786   # the runs on a Dask cluster
 
-Each point is ``cedem.Simulation.from_file(SCENARIO, overrides={"contact.friction": μ},
-seed=s)`` run to its duration (the package in ``python/``: ``pip install ./python``).
-Writes ``friction_sweep.csv`` (one row per μ and seed: cells in total and per type,
-coverage) and ``friction_sweep.png`` (mean cell count against μ, with the spread of the
-seeds) into ``--out``. μ is in force·time/length; mind the stability limit
-``dt·(γ + 4μ)/m < 1`` (with the mixture's dt = 1e-4, m = 0.02: μ < 50).
+Writes the sweep's spec ``OUT/friction_sweep.toml`` (μ in ``[grid]``, seeds 1..N) and runs it
+with ``cedem.sweep`` into ``OUT/sweep/``: a run directory per μ and seed, ``sweep.csv`` (a row
+per run), ``aggregate.csv`` and ``plots/`` (docs/ensembles.md). Then ``OUT/friction_sweep.png``:
+the mean cell count against μ with the standard deviation over the seeds. The same command
+again goes on where it stopped (finished runs are kept). μ is in force·time/length; mind the
+stability limit ``dt·(γ + 4μ)/m < 1`` (with the mixture's dt = 1e-4, m = 0.02: μ < 50).
 """
 
 import argparse
-import csv
+import json
 import os
 import sys
-
-import numpy as np
 
 import cedem
 
@@ -29,13 +28,22 @@ SCENARIO = os.path.join(HERE, os.pardir, "scenarios", "mixture.toml")
 QUICK = {"initial.count": 8, "domain.size": [6.0, 6.0], "run.duration": 0.1}
 
 
+def spec_text(scenario, mus, seeds, overrides):
+    """The sweep spec (TOML) of friction values ``mus`` and seeds 1..``seeds``."""
+    lines = [f"scenario = {json.dumps(os.path.abspath(scenario))}", f"seeds = {list(range(1, seeds + 1))}", "[set]"]
+    lines += [f"{json.dumps(k)} = {json.dumps(v)}" for k, v in overrides.items()]
+    lines += ["[grid]", f'"contact.friction" = {json.dumps(mus)}']
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scenario", default=SCENARIO, help="scenario file (default: scenarios/mixture.toml)")
     p.add_argument("--mu", default=None, help="comma-separated friction values (default: 0,5,10,20; --quick: 0,20)")
     p.add_argument("--seeds", type=int, default=1, help="seeds per value, 1..N (default: 1)")
     p.add_argument("--duration", type=float, default=None, help="simulated time of each run (default: the scenario's run.duration)")
-    p.add_argument("--threads", type=int, default=0, help="worker threads (default: all cores)")
+    p.add_argument("--jobs", type=int, default=0, help="runs at once without --scheduler (default: one per core)")
+    p.add_argument("--scheduler", default=None, help="address of a Dask scheduler to run the runs on")
     p.add_argument("--quick", action="store_true", help="8 cells in a 6×6 box for t = 0.1: a smoke test")
     p.add_argument("--out", default=os.path.join("out", "friction_sweep"), help="output directory")
     args = p.parse_args(argv)
@@ -48,37 +56,31 @@ def main(argv=None):
         overrides["run.duration"] = args.duration
 
     os.makedirs(args.out, exist_ok=True)
-    rows = []
-    for mu in mus:
-        for seed in range(1, args.seeds + 1):
-            sim = cedem.Simulation.from_file(
-                args.scenario, overrides={**overrides, "contact.friction": mu}, seed=seed, threads=args.threads
-            )
-            sim.run()
-            s = sim.summary()
-            row = {"mu": mu, "seed": seed, "time": s["time"], "cells": s["cells"]["total"]}
-            row.update({name: s["cells"][name] for name in sim.types})
-            row["coverage"] = s["coverage"]
-            rows.append(row)
-            print(f"mu = {mu:g}, seed {seed}: {row['cells']} cells at t = {s['time']:g}")
+    spec = os.path.join(args.out, "friction_sweep.toml")
+    with open(spec, "w") as f:
+        f.write(spec_text(args.scenario, mus, args.seeds, overrides))
+    client = None
+    if args.scheduler:
+        from distributed import Client
 
-    csv_path = os.path.join(args.out, "friction_sweep.csv")
-    with open(csv_path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+        client = Client(args.scheduler)
+    table = cedem.sweep(spec, os.path.join(args.out, "sweep"), client=client, jobs=args.jobs)
+    for _, row in table.iterrows():
+        print(f"mu = {row['contact.friction']:g}, seed {row['seed']}: {row['status']}, "
+              f"{row['cells.total']} cells at t = {row['time']:g}")
 
-    counts = np.array([[r["cells"] for r in rows if r["mu"] == mu] for mu in mus], dtype=float)
+    done = table[table["status"].isin(["completed", "confluent"])]
+    counts = done.groupby("contact.friction")["cells.total"].agg(["mean", "std"]).fillna(0.0)
     fig, ax = plt.subplots(figsize=(5, 4))
-    ax.errorbar(mus, counts.mean(axis=1), yerr=counts.std(axis=1), marker="o", capsize=3)
+    ax.errorbar(counts.index, counts["mean"], yerr=counts["std"], marker="o", capsize=3)
     ax.set_xlabel("friction μ [force·time/length]")
-    ax.set_ylabel(f"cells at t = {rows[0]['time']:g}")
+    ax.set_ylabel(f"cells at t = {done['time'].max():g}")
     ax.set_title(f"{os.path.basename(args.scenario)}, {args.seeds} seed(s) per μ")
     fig.tight_layout()
     png_path = os.path.join(args.out, "friction_sweep.png")
     fig.savefig(png_path, dpi=120)
-    print(f"written {csv_path} and {png_path}")
-    return 0
+    print(f"written {os.path.join(args.out, 'sweep', 'sweep.csv')} and {png_path}")
+    return 0 if len(done) == len(table) else 1
 
 
 if __name__ == "__main__":

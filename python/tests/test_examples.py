@@ -69,13 +69,18 @@ def test_friction_sweep(tmp_path):
     r = script("friction_sweep.py", "--quick", "--mu", "0,10", "--out", out, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert is_png(out / "friction_sweep.png")
-    with open(out / "friction_sweep.csv") as f:
+    # The runs are cedem.sweep's: a run directory per μ and the sweep's table.
+    assert "contact.friction" in (out / "friction_sweep.toml").read_text()
+    with open(out / "sweep" / "sweep.csv") as f:
         rows = list(csv.DictReader(f))
-    assert [float(row["mu"]) for row in rows] == [0.0, 10.0]
+    assert [float(row["contact.friction"]) for row in rows] == [0.0, 10.0]
+    assert [row["dir"] for row in rows] == ["runs/contact.friction=0__seed=1", "runs/contact.friction=10__seed=1"]
     for row in rows:
+        assert row["status"] == "completed"
         assert float(row["time"]) == pytest.approx(0.1)
-        assert int(row["cells"]) > 8, "the quick tissue divides"
-        assert int(row["stiff"]) + int(row["soft"]) == int(row["cells"])
+        assert int(row["cells.total"]) > 8, "the quick tissue divides"
+        assert int(row["cells.stiff"]) + int(row["cells.soft"]) == int(row["cells.total"])
+    assert f"mu = 10, seed 1: completed, {rows[1]['cells.total']} cells at t = 0.1" in r.stdout
     # The μ = 0 point is the in-memory run of the same overrides.
     sim = cedem.Simulation.from_file(
         REPO / "scenarios" / "mixture.toml",
@@ -83,4 +88,5 @@ def test_friction_sweep(tmp_path):
         seed=1,
     )
     sim.run()
-    assert int(rows[0]["cells"]) == sim.n_cells
+    assert int(rows[0]["cells.total"]) == sim.n_cells
+    assert rows[0]["checksum"] == sim.checksum()
