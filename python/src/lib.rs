@@ -12,9 +12,11 @@ mod trajectory;
 
 use cedem::config::{self, ConfigError, Scenario};
 use cedem::tissue::Tissue;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
 pyo3::create_exception!(
     cedem,
@@ -54,6 +56,40 @@ fn load(path: &Path, set: &[String]) -> PyResult<(Scenario, Tissue)> {
             Err(PyValueError::new_err(config_message(&[err])))
         }
     }
+}
+
+/// Waits for `worker` (named `what` in errors) without the interpreter
+/// lock, looking for Ctrl-C every 0.1 s; on the first, sets `stop`, which
+/// stops the runs at a checkpoint, and waits on. Returns the worker's
+/// result and the interrupt to raise once the caller has kept what it
+/// needs.
+fn join_stopping_on_ctrl_c<T: Send + 'static>(
+    py: Python<'_>,
+    worker: std::thread::JoinHandle<T>,
+    stop: &AtomicBool,
+    what: &str,
+) -> PyResult<(T, Option<PyErr>)> {
+    let mut interrupted: Option<PyErr> = None;
+    while !worker.is_finished() {
+        py.detach(|| {
+            for _ in 0..20 {
+                if worker.is_finished() {
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        });
+        if interrupted.is_none()
+            && let Err(e) = py.check_signals()
+        {
+            stop.store(true, Ordering::Relaxed);
+            interrupted = Some(e);
+        }
+    }
+    let value = worker
+        .join()
+        .map_err(|_| PyRuntimeError::new_err(format!("{what} panicked")))?;
+    Ok((value, interrupted))
 }
 
 /// A rayon pool of `threads` workers (0: one per core).

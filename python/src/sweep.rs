@@ -5,6 +5,7 @@
 //! crate's (`cedem::sweep`), shared with `cedem sweep`.
 
 use crate::convert::json_to_py;
+use crate::join_stopping_on_ctrl_c;
 use cedem::config;
 use cedem::sweep::drive::HereOptions;
 use cedem::sweep::run::{self, RunOne};
@@ -13,8 +14,7 @@ use pyo3::exceptions::{PyFileExistsError, PyOSError, PyRuntimeError, PyValueErro
 use pyo3::prelude::*;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
+use std::sync::atomic::AtomicBool;
 
 fn sweep_error(e: SweepError) -> PyErr {
     match &e {
@@ -23,6 +23,10 @@ fn sweep_error(e: SweepError) -> PyErr {
         SweepError::Failed(_) => PyOSError::new_err(e.to_string()),
     }
 }
+
+/// One run as `Sweep.runs` lists it: name, directory, `--set` arguments,
+/// seed, status.
+type RunRow = (String, String, Vec<String>, u64, String);
 
 /// A sweep opened for running: its spec and every run's scenario checked
 /// (as ``cedem sweep`` checks them), its directory locked, ``sweep.toml``
@@ -65,7 +69,7 @@ impl PySweep {
     /// Every run, in the order of ``sweep.csv``: a list of
     /// ``(name, dir, overrides, seed, status)``, ``overrides`` the
     /// ``--set`` arguments of the run.
-    fn runs(&self) -> PyResult<Vec<(String, String, Vec<String>, u64, String)>> {
+    fn runs(&self) -> PyResult<Vec<RunRow>> {
         let s = self.get()?;
         Ok(s.plan
             .runs
@@ -152,32 +156,14 @@ impl PySweep {
             progress: false,
             stop: stop.clone(),
         };
-        // The runs go on in their own threads; this one waits without the
-        // interpreter and looks for Ctrl-C.
+        // The runs go on in their own threads; Ctrl-C stops them at a
+        // checkpoint as the CLI's signal handler does.
         let worker = std::thread::spawn(move || {
             let r = sweep.run_here(&opts);
             (sweep, r)
         });
-        let mut interrupted: Option<PyErr> = None;
-        while !worker.is_finished() {
-            py.detach(|| {
-                for _ in 0..20 {
-                    if worker.is_finished() {
-                        break;
-                    }
-                    std::thread::sleep(Duration::from_millis(5));
-                }
-            });
-            if interrupted.is_none()
-                && let Err(e) = py.check_signals()
-            {
-                stop.store(true, Ordering::Relaxed);
-                interrupted = Some(e);
-            }
-        }
-        let (sweep, result) = worker
-            .join()
-            .map_err(|_| PyRuntimeError::new_err("the sweep panicked"))?;
+        let ((sweep, result), interrupted) =
+            join_stopping_on_ctrl_c(py, worker, &stop, "the sweep")?;
         self.inner = Some(sweep);
         result.map_err(PyOSError::new_err)?;
         match interrupted {

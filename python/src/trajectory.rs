@@ -2,7 +2,7 @@
 //! finished run's trajectory behind `cedem.load`.
 
 use crate::convert::{array, json_to_py, set_args, str_array, toml_to_py, xy_array};
-use crate::{BlowUp, load};
+use crate::{BlowUp, join_stopping_on_ctrl_c, load};
 use cedem::analysis::read::RunData;
 use cedem::config::Scenario;
 use cedem::runner::{self, Outcome, RunOptions};
@@ -12,8 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
+use std::sync::atomic::AtomicBool;
 
 /// The resolved scenario as a dict of its tables.
 pub fn scenario_dict<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, PyAny>> {
@@ -62,30 +61,10 @@ pub fn run<'py>(
         stop: stop.clone(),
         vtk: false,
     };
-    // The run goes on in its own thread; this one waits without the
-    // interpreter and looks for Ctrl-C, which stops the run as the CLI's
+    // The run goes on in its own thread; Ctrl-C stops it as the CLI's
     // signal handler does.
     let worker = std::thread::spawn(move || runner::run(scenario, &opts));
-    let mut interrupted: Option<PyErr> = None;
-    while !worker.is_finished() {
-        py.detach(|| {
-            for _ in 0..20 {
-                if worker.is_finished() {
-                    break;
-                }
-                std::thread::sleep(Duration::from_millis(5));
-            }
-        });
-        if interrupted.is_none()
-            && let Err(e) = py.check_signals()
-        {
-            stop.store(true, Ordering::Relaxed);
-            interrupted = Some(e);
-        }
-    }
-    let result = worker
-        .join()
-        .map_err(|_| PyRuntimeError::new_err("the run panicked"))?;
+    let (result, interrupted) = join_stopping_on_ctrl_c(py, worker, &stop, "the run")?;
     let report = result.map_err(|e| {
         if e.contains("already holds a run") {
             PyFileExistsError::new_err(e)
