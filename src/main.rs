@@ -720,6 +720,17 @@ fn sweep(spec: &Path, out: &Path, opts: &cedem::sweep::drive::HereOptions) -> Ex
         out.join(cedem::sweep::table::AGGREGATE_CSV).display(),
         out.join(cedem::sweep::plots::PLOTS_DIR).display()
     );
+    if c.unfinished > 0 {
+        // Not stopped, yet not run: a run directory that could not be used
+        // (its error was logged as it happened).
+        eprintln!(
+            "error: {} of {} runs could not run (see the messages above); {} holds what is done",
+            c.unfinished,
+            c.total,
+            table.display()
+        );
+        return ExitCode::from(1);
+    }
     if c.failed.is_empty() {
         return ExitCode::SUCCESS;
     }

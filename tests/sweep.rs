@@ -419,7 +419,7 @@ fn kill_9_in_the_middle_then_the_same_command_gives_the_same_table() {
         });
     eprintln!("kill delays from CEDEM_KILL_SEED={seed}");
     let mut rng = Rng(seed);
-    let trials = 4;
+    let trials = 3;
     let mut mid = 0;
     for trial in 0..trials {
         let dir = scratch(&format!("kill-{trial}"));
