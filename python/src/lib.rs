@@ -1,18 +1,22 @@
 //! `cedem._cedem`: the compiled part of the Python package `cedem`. A thin
 //! layer over the `cedem` crate: loading a scenario with overrides, stepping
 //! a [`cedem::simulation::Simulation`], copying its state into numpy arrays,
-//! running into a directory and reading a finished run back. The physics,
+//! running into a directory, reading a finished run back, and the pieces of
+//! a sweep (`cedem.sweep`). The physics,
 //! the schedule and the measures are the crate's; nothing here computes any.
 
 mod convert;
 mod simulation;
+mod sweep;
 mod trajectory;
 
 use cedem::config::{self, ConfigError, Scenario};
 use cedem::tissue::Tissue;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
 pyo3::create_exception!(
     cedem,
@@ -54,6 +58,40 @@ fn load(path: &Path, set: &[String]) -> PyResult<(Scenario, Tissue)> {
     }
 }
 
+/// Waits for `worker` (named `what` in errors) without the interpreter
+/// lock, looking for Ctrl-C every 0.1 s; on the first, sets `stop`, which
+/// stops the runs at a checkpoint, and waits on. Returns the worker's
+/// result and the interrupt to raise once the caller has kept what it
+/// needs.
+fn join_stopping_on_ctrl_c<T: Send + 'static>(
+    py: Python<'_>,
+    worker: std::thread::JoinHandle<T>,
+    stop: &AtomicBool,
+    what: &str,
+) -> PyResult<(T, Option<PyErr>)> {
+    let mut interrupted: Option<PyErr> = None;
+    while !worker.is_finished() {
+        py.detach(|| {
+            for _ in 0..20 {
+                if worker.is_finished() {
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        });
+        if interrupted.is_none()
+            && let Err(e) = py.check_signals()
+        {
+            stop.store(true, Ordering::Relaxed);
+            interrupted = Some(e);
+        }
+    }
+    let value = worker
+        .join()
+        .map_err(|_| PyRuntimeError::new_err(format!("{what} panicked")))?;
+    Ok((value, interrupted))
+}
+
 /// A rayon pool of `threads` workers (0: one per core).
 fn pool(threads: usize) -> PyResult<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
@@ -70,5 +108,7 @@ fn _cedem(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<simulation::PySimulation>()?;
     m.add_class::<trajectory::Trajectory>()?;
     m.add_function(wrap_pyfunction!(trajectory::run, m)?)?;
+    m.add_class::<sweep::PySweep>()?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_run, m)?)?;
     Ok(())
 }
