@@ -8,7 +8,11 @@
 //! |---|---|
 //! | `areas.*` | number distribution of cell areas by type (bins of `A_div/20`) |
 //! | `forces.*` | number distribution of contact forces `F_c` by type, with the exponential fit of each tail; fits also in `fits.json` |
-//! | `neighbours.*` | neighbour-number (polygon) distribution by type |
+//! | `neighbours.*` | side-number (polygon) distribution by type |
+//! | `polygons.*` | fractions of cells by number of sides (counting errors) beside epithelia's |
+//! | `lewis.*` | Lewis's law: mean area of `n`-sided cells over the mean, with its line |
+//! | `aboav.*` | Aboav–Weaire: mean sides of the neighbours of `n`-sided cells, with its fit |
+//! | `exchanges.*` | per frame: mean sides, neighbour exchanges (T1), divisions, removals |
 //! | `growth.*` | cells per type over time (every frame), and coverage |
 //! | `size_map.*` | mean cell area per bin; voids black; stiff centroids white |
 //! | `force_map.*` | mean `F_c` per bin, Gaussian-smoothed; voids black; stiff centroids white |
@@ -429,6 +433,8 @@ pub fn analyze(dir: &Path, out: &Path, opts: &AnalyzeOptions) -> Result<serde_js
     )?;
     let polygons =
         dist::polygon_distribution(&frame.cells.iter().map(|c| c.neighbours).collect::<Vec<_>>());
+    let topology = super::epithelia::write_frame(out, "", &when, frame)?;
+    let exchanges = super::epithelia::write_exchanges(&out.join("exchanges"), &run)?;
 
     // Growth.
     write_growth(&out.join("growth"), "Cells over time", &run)?;
@@ -519,6 +525,8 @@ pub fn analyze(dir: &Path, out: &Path, opts: &AnalyzeOptions) -> Result<serde_js
         "crossings": frame.crossings.len(),
         "interpenetration_area": ov.area(),
         "polygon_distribution": polygons,
+        "topology": topology,
+        "exchanges": exchanges,
         "force_fits": fits_json,
         "map": { "bin": bin, "nx": smap.grid.nx, "ny": smap.grid.ny, "voids": smap.voids(), "smoothing_sigma_bins": opts.smooth_sigma },
     });

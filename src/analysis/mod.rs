@@ -12,6 +12,7 @@ pub mod analyze;
 pub mod claims;
 pub mod contacts;
 pub mod dist;
+pub mod epithelia;
 pub mod maps;
 pub mod overlap;
 pub mod read;

@@ -204,21 +204,35 @@ pub struct FrameSides {
 impl FrameSides {
     /// From a measured frame.
     pub fn of(frame: &Frame) -> FrameSides {
-        let id = |c: usize| frame.cells[c].id;
-        let mut pairs = HashSet::new();
-        for (c, list) in frame.sides.iter().enumerate() {
-            for &d in list {
-                let (a, b) = (id(c), id(d as usize));
-                if a < b {
-                    pairs.insert((a, b));
-                }
-            }
-        }
         FrameSides {
             time: frame.time,
             ids: frame.cells.iter().map(|c| c.id).collect(),
             parents: frame.cells.iter().map(|c| (c.id, c.parent)).collect(),
-            pairs,
+            pairs: pairs_by_id(&frame.sides, |c| frame.cells[c].id),
+        }
+    }
+}
+
+/// The side pairs `(a, b)`, `a < b`, of side lists by cell index, as ids.
+fn pairs_by_id(sides: &[Vec<u32>], id: impl Fn(usize) -> u64) -> HashSet<(u64, u64)> {
+    let mut pairs = HashSet::new();
+    for (c, list) in sides.iter().enumerate() {
+        for &d in list {
+            let (a, b) = (id(c), id(d as usize));
+            pairs.insert((a.min(b), a.max(b)));
+        }
+    }
+    pairs
+}
+
+impl FrameSides {
+    /// From a tissue and its side lists ([`crate::measure::sides::sides`]).
+    pub fn of_tissue(tissue: &crate::tissue::Tissue, sides: &[Vec<u32>]) -> FrameSides {
+        FrameSides {
+            time: tissue.time,
+            ids: tissue.cells.iter().map(|c| c.id).collect(),
+            parents: tissue.cells.iter().map(|c| (c.id, c.parent)).collect(),
+            pairs: pairs_by_id(sides, |c| tissue.cells[c].id),
         }
     }
 }

@@ -14,11 +14,14 @@
 //!
 //! The defaults ([`SideRule::for_model`]): `ρ = r_c`, the contact range, so
 //! that membranes in contact (`≈ r_R` apart) share their whole facing
-//! length, and a void wider than `2 r_c` separates; `ℓ_min = 2 r_c`, the
-//! width of that band, so that two cells meeting at a corner (a four-fold
-//! vertex, or the corner across a tricellular gap) do not count, while any
-//! side longer than the junction is wide does. A side of a confluent tissue
-//! of unit cells is ≈ 0.6 long (perimeter ≈ 3.6 over six sides).
+//! length, and a void wider than `2 r_c` separates; `ℓ_min = r_R / 2`, half
+//! a bead's diameter: the membrane is resolved in beads `≈ r_R` apart, and a
+//! boundary shorter than half of one is below that resolution, a corner
+//! (two cells meeting at a point, as at a four-fold vertex). Real short
+//! sides count: in a tessellation with three-fold corners a good part of
+//! the sides are short (about a tenth of a Poisson–Voronoi tessellation's
+//! are below a fifth of the mean length), and leaving them out would lower
+//! the mean below Euler's 6.
 
 use crate::model::Model;
 use crate::tissue::Tissue;
@@ -36,12 +39,11 @@ pub struct SideRule {
 }
 
 impl SideRule {
-    /// `ρ = ℓ_min / 2 = r_c` (module docs).
+    /// `ρ = r_c`, `ℓ_min = r_R / 2` (module docs).
     pub fn for_model(model: &Model) -> SideRule {
-        let rc = model.contact_range();
         SideRule {
-            reach: rc,
-            min_length: 2.0 * rc,
+            reach: model.contact_range(),
+            min_length: 0.5 * model.repulsion_range,
         }
     }
 }
@@ -352,13 +354,81 @@ mod tests {
         assert!(f.cells.iter().all(|c| c.contacts == 8 && c.neighbours == 4));
     }
 
+    /// The periodic Voronoi tessellation of `points` in a `size` box: each
+    /// point's cell as a polygon (counter-clockwise).
+    fn voronoi(points: &[DVec2], size: DVec2) -> Vec<Vec<DVec2>> {
+        let mut sites = Vec::new();
+        for (k, &p) in points.iter().enumerate() {
+            for dy in [-1.0, 0.0, 1.0] {
+                for dx in [-1.0, 0.0, 1.0] {
+                    let q = p + DVec2::new(dx * size.x, dy * size.y);
+                    let image = if dx == 0.0 && dy == 0.0 { 0 } else { 1 };
+                    sites.push(Site {
+                        at: Point2::new(q.x, q.y),
+                        bead: k as u32,
+                        image,
+                    });
+                }
+            }
+        }
+        let tri = DelaunayTriangulation::<Site>::bulk_load(sites).unwrap();
+        let mut cells = vec![Vec::new(); points.len()];
+        for v in tri.vertices() {
+            if v.data().image != 0 {
+                continue;
+            }
+            cells[v.data().bead as usize] = v
+                .out_edges()
+                .map(|e| to_vec(e.face().as_inner().unwrap().circumcenter()))
+                .collect();
+        }
+        cells
+    }
+
     #[test]
-    fn split_four_fold_corners_are_not_sides() {
-        // A square lattice with every vertex moved at random by up to 0.1:
-        // each four-fold corner splits into two three-fold ones joined by a
-        // short boundary between two diagonal cells. Those are corners
-        // (shorter than ℓ_min), so every cell keeps four sides; counting
-        // every boundary, however short, finds more.
+    fn a_random_voronoi_tessellation_keeps_its_sides() {
+        // Points at least 0.8 apart at random in a periodic 8 × 8 box; their
+        // Voronoi cells, shrunk by half the contact gap, carried by 32 beads.
+        // Every cell whose sides are all at least 0.25 long (well above
+        // ℓ_min, so the count is not a matter of resolution) has exactly its
+        // polygon's number of sides; over all cells the mean stays within
+        // 0.3 of Euler's 6.
+        let size = DVec2::new(8.0, 8.0);
+        let m = model(DomainKind::Periodic, [size.x, size.y]);
+        let mut rng = crate::random::Stream::new(11, crate::random::Event::Placement, 0, 0);
+        let mut points: Vec<DVec2> = Vec::new();
+        while points.len() < 50 {
+            let p = DVec2::new(rng.uniform(), rng.uniform()) * size;
+            if points.iter().all(|&q| m.domain.delta(p, q).length() >= 0.8) {
+                points.push(p);
+            }
+        }
+        let polys = voronoi(&points, size);
+        let t = tissue_of(&polys, 32, m.repulsion_range);
+        let n = counts(&t, &m);
+        let mut checked = 0;
+        for (c, poly) in polys.iter().enumerate() {
+            let k = poly.len();
+            let shortest = (0..k)
+                .map(|i| (poly[(i + 1) % k] - poly[i]).length())
+                .fold(f64::INFINITY, f64::min);
+            if shortest >= 0.25 {
+                assert_eq!(n[c], k, "cell {c}: polygon of {k} sides, measured {}", n[c]);
+                checked += 1;
+            }
+        }
+        assert!(checked >= 12, "only {checked} cells with long sides");
+        let mean = n.iter().sum::<usize>() as f64 / n.len() as f64;
+        assert!((mean - 6.0).abs() < 0.3, "mean {mean}");
+    }
+
+    #[test]
+    fn the_rule_decides_short_boundaries() {
+        // A square lattice whose corners are moved at random by up to 0.1
+        // splits each four-fold corner into two three-fold ones joined by a
+        // short boundary between two diagonal cells. Counting every
+        // boundary, however short, finds those; a rule that takes only sides
+        // longer than the corners' gap keeps four per cell.
         let k = 6;
         let mut rng = crate::random::Stream::new(3, crate::random::Event::Placement, 0, 0);
         let mut v = vec![vec![DVec2::ZERO; k]; k];
@@ -380,11 +450,12 @@ mod tests {
             .collect();
         let m = model(DomainKind::Periodic, [k as f64, k as f64]);
         let t = tissue_of(&polys, 32, m.repulsion_range);
-        assert!(
-            counts(&t, &m).iter().all(|&n| n == 4),
-            "{:?}",
-            counts(&t, &m)
-        );
+        let coarse = SideRule {
+            min_length: 2.0 * m.contact_range(),
+            ..SideRule::for_model(&m)
+        };
+        let four: Vec<usize> = sides(&t, &m, coarse).iter().map(Vec::len).collect();
+        assert!(four.iter().all(|&n| n == 4), "{four:?}");
         let every = SideRule {
             min_length: 1e-9,
             ..SideRule::for_model(&m)

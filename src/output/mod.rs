@@ -6,6 +6,7 @@
 pub mod gsd;
 pub mod movie;
 pub mod plot;
+pub mod points;
 pub mod record;
 pub mod render;
 pub mod tables;

@@ -270,7 +270,7 @@ pub trait Plot {
 }
 
 /// A `plotters` error as text.
-fn perr<E: std::fmt::Debug>(e: E) -> String {
+pub(crate) fn perr<E: std::fmt::Debug>(e: E) -> String {
     format!("cannot draw the plot: {e:?}")
 }
 

@@ -1,0 +1,172 @@
+#!/usr/bin/env python3
+"""The growth-law study (docs/growth-study.md): the paper's claims 1-6 measured
+over seeds for each point of a study file, with the integrity of every run.
+
+    python3 studies/growth_study.py studies/growth-laws.toml --out out/growth-study [--jobs 2]
+
+A study file names the seeds, the scale (``full``: the scenarios as they are;
+``quick``: ``cedem figures --quick``'s smaller tissues), overrides common to
+every point (``[set]``) and the points (``[[point]]``, each a ``name`` and its
+own ``set``). Every point × seed is one ``cedem figures --claims-only`` into
+``OUT/<point>/seed-<N>/``, which reuses the runs it finds finished there, so the
+same command again goes on where it stopped. Written into OUT:
+
+- ``study.csv``: one row per point and seed: each claim (1 holds, 0 does not,
+  empty: cannot tell), ``clean`` (every run of the point without crossing
+  membranes and opened bonds, docs/growth-study.md), the largest crossings per
+  cell and bond over the runs, and the deaths in the inclusion at both μ;
+- ``summary.csv`` and ``summary.md``: one row per point: for each claim the
+  fraction of seeds on which it holds and the run is clean, and the fraction
+  of clean seeds.
+
+Needs pandas. ``--cedem`` names the binary (default: target/release/cedem, built
+by ``cargo build --release``).
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tomllib
+from concurrent.futures import ThreadPoolExecutor
+
+import pandas as pd
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+CLAIMS = ["1", "2", "3", "4", "5", "6a", "6b"]
+
+
+def toml_value(v):
+    """A value as `--set KEY=VALUE` takes it (TOML)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list):
+        return "[" + ",".join(toml_value(x) for x in v) + "]"
+    return repr(v)
+
+
+def load(path):
+    with open(path, "rb") as f:
+        spec = tomllib.load(f)
+    unknown = set(spec) - {"seeds", "scale", "set", "point", "scenarios"}
+    if unknown:
+        sys.exit(f"error: {path}: unknown key(s) {sorted(unknown)}; the keys are seeds, scale, scenarios, set, point")
+    if not spec.get("seeds"):
+        sys.exit(f"error: {path}: `seeds` must list at least one seed")
+    if spec.get("scale", "full") not in ("full", "quick"):
+        sys.exit(f"error: {path}: `scale` is `full` or `quick`, got {spec['scale']!r}")
+    points = spec.get("point", [])
+    if not points:
+        sys.exit(f"error: {path}: give at least one [[point]] with a name and its set")
+    names = [p.get("name", "") for p in points]
+    for p in points:
+        if not p.get("name") or set(p) - {"name", "set"}:
+            sys.exit(f"error: {path}: each [[point]] has a `name` and a `set` table only, got {sorted(p)}")
+    if len(set(names)) != len(names):
+        sys.exit(f"error: {path}: point names must differ, got {names}")
+    return spec
+
+
+def overrides(spec, point):
+    out = []
+    for table in (spec.get("set", {}), point.get("set", {})):
+        for k, v in table.items():
+            out += ["--set", f"{k}={toml_value(v)}"]
+    return out
+
+
+def run_point(cedem, spec, point, seed, out, scenarios):
+    d = os.path.join(out, point["name"], f"seed-{seed}")
+    cmd = [cedem, "figures", "--claims-only", "--quiet", "--threads", "1", "--out", d,
+           "--scenarios", scenarios, "--seed", str(seed)] + overrides(spec, point)
+    if spec.get("scale", "full") == "quick":
+        cmd.append("--quick")
+    os.makedirs(d, exist_ok=True)
+    with open(os.path.join(d, "study.log"), "w") as log:
+        r = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT)
+    return d, r.returncode
+
+
+def row(point, seed, d, code):
+    r = {"point": point, "seed": seed, "exit": code}
+    try:
+        with open(os.path.join(d, "claims.json")) as f:
+            j = json.load(f)
+    except (OSError, ValueError):
+        return r
+    for c in j["claims"]:
+        r[f"claim_{c['id']}"] = {True: 1, False: 0}.get(c["holds"])
+    r["clean"] = int(j["clean"])
+    runs = {i["run"]: i for i in j["integrity"]}
+    r["max_crossings_per_cell"] = max(i["crossings_per_cell"] for i in j["integrity"])
+    r["max_bond"] = max(i["max_bond"] for i in j["integrity"])
+    r["bond_limit"] = min(i["bond_limit"] for i in j["integrity"])
+    r["deaths_inclusion_mu0"] = runs.get("inclusion", {}).get("deaths")
+    r["deaths_inclusion_mu20"] = runs.get("inclusion-friction", {}).get("deaths")
+    m = {c["id"]: c["measured"] for c in j["claims"]}
+    r["measured_1"] = m.get("1", "")
+    r["measured_2"] = m.get("2", "")
+    return r
+
+
+def summarise(df):
+    rows = []
+    for point, g in df.groupby("point", sort=False):
+        s = {"point": point, "seeds": len(g), "clean": g["clean"].fillna(0).mean()}
+        for c in CLAIMS:
+            col = f"claim_{c}"
+            held = (g.get(col, pd.Series(dtype=float)).fillna(0) * g["clean"].fillna(0))
+            s[f"claim_{c}"] = held.mean()
+        s["held_all"] = ((g[[f"claim_{c}" for c in CLAIMS if f"claim_{c}" in g]].fillna(0).min(axis=1))
+                         * g["clean"].fillna(0)).mean()
+        rows.append(s)
+    return pd.DataFrame(rows)
+
+
+def markdown(summary, spec_path, spec):
+    head = ["point", "clean"] + [f"claim {c}" for c in CLAIMS]
+    lines = [f"Study `{os.path.relpath(spec_path, ROOT)}`, seeds {spec['seeds']}, scale {spec.get('scale', 'full')}: "
+             "the fraction of seeds on which each claim holds in clean runs.", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for _, s in summary.iterrows():
+        cells = [f"`{s['point']}`", f"{s['clean']:.1f}"] + [f"{s[f'claim_{c}']:.1f}" for c in CLAIMS]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("spec", help="the study file (TOML)")
+    p.add_argument("--out", default=os.path.join("out", "growth-study"), help="output directory")
+    p.add_argument("--jobs", type=int, default=max(1, (os.cpu_count() or 1)), help="points × seeds at once (one thread each)")
+    p.add_argument("--cedem", default=os.path.join(ROOT, "target", "release", "cedem"), help="the cedem binary")
+    args = p.parse_args(argv)
+    spec = load(args.spec)
+    if not os.path.isfile(args.cedem):
+        sys.exit(f"error: no cedem binary at {args.cedem}; run `cargo build --release` or give --cedem")
+    scenarios = os.path.join(os.path.dirname(os.path.abspath(args.spec)), spec.get("scenarios", os.path.join(ROOT, "scenarios")))
+    os.makedirs(args.out, exist_ok=True)
+    jobs = [(pt, s) for pt in spec["point"] for s in spec["seeds"]]
+    rows = []
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        futures = [(pt["name"], s, pool.submit(run_point, args.cedem, spec, pt, s, args.out, scenarios)) for pt, s in jobs]
+        for k, (name, seed, fut) in enumerate(futures):
+            d, code = fut.result()
+            rows.append(row(name, seed, d, code))
+            print(f"[{k + 1}/{len(futures)}] {name} seed {seed}: exit {code}", flush=True)
+    df = pd.DataFrame(rows)
+    df.to_csv(os.path.join(args.out, "study.csv"), index=False)
+    summary = summarise(df)
+    summary.to_csv(os.path.join(args.out, "summary.csv"), index=False)
+    with open(os.path.join(args.out, "summary.md"), "w") as f:
+        f.write(markdown(summary, args.spec, spec))
+    print(markdown(summary, args.spec, spec))
+    return 0 if (df["exit"] == 0).all() else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
