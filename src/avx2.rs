@@ -13,11 +13,12 @@ use crate::forces::Fetch;
 use crate::model::Domain;
 use std::arch::x86_64::*;
 
-/// Whether the CPU has AVX2 (checked once by the standard library, then a
-/// load).
+/// Whether the AVX2 loops may run: the CPU has AVX2 and the level of
+/// [`crate::simd`] allows them (their bits checked against the
+/// bead-by-bead loops once per process, or forced by `CEDEM_SIMD`).
 #[inline]
 pub fn available() -> bool {
-    std::arch::is_x86_feature_detected!("avx2")
+    crate::simd::allows(crate::simd::Simd::Avx2)
 }
 
 /// A 32-bit lane mask widened to the 64-bit lanes of doubles.

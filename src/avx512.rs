@@ -7,13 +7,13 @@ use crate::forces::Fetch;
 use crate::model::Domain;
 use std::arch::x86_64::*;
 
-/// Whether the CPU has AVX-512F, AVX-512VL and BMI2 (checked once by the
-/// standard library, then a load).
+/// Whether the AVX-512 loops may run: the CPU has AVX-512F, AVX-512VL and
+/// BMI2 and the level of [`crate::simd`] allows them (their bits
+/// checked against the bead-by-bead loops once per process, or forced by
+/// `CEDEM_SIMD`).
 #[inline]
 pub fn available() -> bool {
-    std::arch::is_x86_feature_detected!("avx512f")
-        && std::arch::is_x86_feature_detected!("avx512vl")
-        && std::arch::is_x86_feature_detected!("bmi2")
+    crate::simd::allows(crate::simd::Simd::Avx512)
 }
 
 /// `x` and `y` of the beads `idx` from a flat `[x0, y0, x1, y1, …]` array

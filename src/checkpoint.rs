@@ -51,9 +51,9 @@
 //! fsync of the directory), so a crash while writing leaves the previous
 //! checkpoint whole.
 //!
-//! [`trajectory`] reads GSD trajectories defensively and drops the frames
-//! written after a checkpoint (in place, by clearing their index entries),
-//! so that a resumed run appends without doubling a frame.
+//! [`trajectory`] drops the frames of a GSD trajectory written after a
+//! checkpoint (in place, by clearing their index entries), so that a
+//! resumed run appends without doubling a frame.
 
 use crate::config::{self, Scenario};
 use crate::model::Model;
@@ -64,8 +64,7 @@ use crate::simulation::{Simulation, Stats};
 use crate::tissue::{Cell, Tissue};
 use glam::DVec2;
 use std::fmt;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// First bytes of every checkpoint file.
 pub const MAGIC: [u8; 8] = *b"CEDEMCKP";
@@ -700,424 +699,24 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
 }
 
 /// Writes `bytes` to `path` atomically and durably: a temporary file beside
-/// it, fsync, rename over `path`, fsync of the directory. On any failure the
-/// temporary file is removed and `path` is left as it was.
+/// it, fsync, rename over `path`, fsync of the directory
+/// ([`tables::write_atomic`]). On any failure the temporary file is removed
+/// and `path` is left as it was.
 pub fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let tmp = tmp_path(path);
-    let fail = |what: &str, e: std::io::Error| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("cannot {what} {}: {e}", tmp.display())
-    };
-    let mut f = std::fs::File::create(&tmp).map_err(|e| fail("create", e))?;
-    f.write_all(bytes).map_err(|e| fail("write", e))?;
-    f.sync_all().map_err(|e| fail("sync", e))?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(|e| fail("rename", e))?;
-    sync_dir(path);
-    Ok(())
-}
-
-/// `path` with `.tmp` appended to its name.
-fn tmp_path(path: &Path) -> PathBuf {
-    let mut name = path.file_name().unwrap_or_default().to_os_string();
-    name.push(".tmp");
-    path.with_file_name(name)
-}
-
-/// Syncs the directory holding `path`, so that a rename into it is durable
-/// (best effort: not every platform can open a directory).
-fn sync_dir(path: &Path) {
-    if let Some(dir) = path.parent() {
-        let dir = if dir.as_os_str().is_empty() {
-            Path::new(".")
-        } else {
-            dir
-        };
-        if let Ok(d) = std::fs::File::open(dir) {
-            let _ = d.sync_all();
-        }
-    }
+    tables::write_atomic(path, bytes)
 }
 
 pub mod trajectory {
-    //! A defensive reader of the GSD files cedem writes, and the in-place
-    //! truncation that drops frames after a checkpoint.
-    //!
-    //! The reader checks every offset and size against the file before it
-    //! reads or allocates, and treats the first index entry that does not
-    //! make sense as the end of the index: after a crash or a full disk the
-    //! file holds every frame synced before, possibly followed by data or
-    //! index entries of a frame that was being written. A frame counts as
-    //! whole when it has every chunk that frame 0 has (cedem writes every
-    //! chunk in every frame).
+    //! The in-place truncation that drops the frames a trajectory holds
+    //! after a checkpoint, read through the defensive reader
+    //! ([`crate::output::gsd_read`]).
 
-    use std::io::{Read, Seek, SeekFrom, Write};
+    use crate::output::gsd_read::open;
+    use std::io::{Seek, SeekFrom, Write};
     use std::path::Path;
 
-    const HEADER: u64 = 256;
+    /// Bytes of a GSD index entry.
     const ENTRY: u64 = 32;
-    const NAME: u64 = 64;
-    const MAGIC: u64 = 0x65df_65df_65df_65df;
-    /// Index entries read per block.
-    const BLOCK: u64 = 1024;
-
-    /// One index entry: a chunk of one frame.
-    #[derive(Debug, Clone, PartialEq, Eq)]
-    pub struct Entry {
-        /// Frame number.
-        pub frame: u64,
-        /// Rows.
-        pub rows: u64,
-        /// Byte offset of the data.
-        pub location: u64,
-        /// Columns.
-        pub columns: u32,
-        /// Index of the chunk name.
-        pub id: u16,
-        /// GSD data type code (1 = u8 … 10 = f64, 11 = string).
-        pub data_type: u8,
-    }
-
-    impl Entry {
-        /// Bytes of its data.
-        pub fn bytes(&self) -> u64 {
-            // Checked when the entry was read.
-            self.rows
-                .saturating_mul(u64::from(self.columns))
-                .saturating_mul(size_of_type(self.data_type).unwrap_or(0))
-        }
-    }
-
-    /// A chunk of one frame with its data (native byte order).
-    #[derive(Debug, Clone, PartialEq, Eq)]
-    pub struct Chunk {
-        /// Chunk name, e.g. `particles/position`.
-        pub name: String,
-        /// GSD data type code.
-        pub data_type: u8,
-        /// Rows.
-        pub rows: u64,
-        /// Columns.
-        pub columns: u32,
-        /// The raw data.
-        pub data: Vec<u8>,
-    }
-
-    fn size_of_type(t: u8) -> Option<u64> {
-        Some(match t {
-            1 | 5 | 11 => 1,
-            2 | 6 => 2,
-            3 | 7 | 9 => 4,
-            4 | 8 | 10 => 8,
-            _ => return None,
-        })
-    }
-
-    /// A GSD file opened for reading, index checked.
-    #[derive(Debug)]
-    pub struct GsdReader<R> {
-        src: R,
-        len: u64,
-        application: String,
-        schema: String,
-        schema_version: (u16, u16),
-        names: Vec<String>,
-        entries: Vec<Entry>,
-        /// Start of each frame's entries in `entries`, one more than frames.
-        frame_start: Vec<usize>,
-        whole: u64,
-        clean: bool,
-        /// Byte offset of the index.
-        index_at: u64,
-        /// Index slots up to the last one holding any nonzero byte.
-        used_slots: u64,
-    }
-
-    fn io<T>(r: std::io::Result<T>) -> Result<T, String> {
-        r.map_err(|e| format!("cannot read: {e}"))
-    }
-
-    fn cstr(b: &[u8]) -> Result<String, String> {
-        let end = b.iter().position(|&c| c == 0).unwrap_or(b.len());
-        String::from_utf8(b[..end].to_vec()).map_err(|_| "a name is not UTF-8".to_string())
-    }
-
-    fn read_at<R: Read + Seek>(src: &mut R, at: u64, buf: &mut [u8]) -> Result<(), String> {
-        io(src.seek(SeekFrom::Start(at)))?;
-        io(src.read_exact(buf))
-    }
-
-    fn ne_u64(b: &[u8], at: usize) -> u64 {
-        u64::from_ne_bytes(b[at..at + 8].try_into().expect("8 bytes"))
-    }
-
-    impl<R: Read + Seek> GsdReader<R> {
-        /// Reads and checks the header, the name list and the index.
-        pub fn new(mut src: R) -> Result<Self, String> {
-            let len = io(src.seek(SeekFrom::End(0)))?;
-            if len < HEADER {
-                return Err(format!("{len} bytes: too short for a GSD header"));
-            }
-            let mut h = [0u8; HEADER as usize];
-            read_at(&mut src, 0, &mut h)?;
-            if ne_u64(&h, 0) != MAGIC {
-                return Err("not a GSD file".into());
-            }
-            let index_at = ne_u64(&h, 8);
-            let index_n = ne_u64(&h, 16);
-            let names_at = ne_u64(&h, 24);
-            let names_n = ne_u64(&h, 32);
-            let sv = u32::from_ne_bytes(h[40..44].try_into().expect("4"));
-            let gv = u32::from_ne_bytes(h[44..48].try_into().expect("4"));
-            if gv >> 16 != 2 {
-                return Err(format!(
-                    "GSD file version {}.{} (this reader knows 2.x)",
-                    gv >> 16,
-                    gv & 0xffff
-                ));
-            }
-            let application = cstr(&h[48..112])?;
-            let schema = cstr(&h[112..176])?;
-            let within = |at: u64, n: u64, size: u64| {
-                n.checked_mul(size)
-                    .and_then(|b| at.checked_add(b))
-                    .is_some_and(|end| at >= HEADER && end <= len)
-            };
-            if index_n == 0 || !within(index_at, index_n, ENTRY) {
-                return Err("the index lies outside the file".into());
-            }
-            if names_n == 0 || !within(names_at, names_n, NAME) {
-                return Err("the name list lies outside the file".into());
-            }
-            // Name list: NUL-terminated names, ended by an empty one, the
-            // region's last byte NUL. Its size is bounded by the file's.
-            let mut nb = vec![0u8; (names_n * NAME) as usize];
-            read_at(&mut src, names_at, &mut nb)?;
-            if nb.last() != Some(&0) {
-                return Err("the name list is not terminated".into());
-            }
-            let mut names: Vec<String> = Vec::new();
-            let mut rest = &nb[..];
-            while !rest.is_empty() && rest[0] != 0 {
-                let end = rest.iter().position(|&c| c == 0).unwrap_or(rest.len());
-                let name = String::from_utf8(rest[..end].to_vec())
-                    .map_err(|_| "a chunk name is not UTF-8".to_string())?;
-                if names.contains(&name) {
-                    return Err(format!("the chunk name {name} appears twice"));
-                }
-                if names.len() >= u16::MAX as usize {
-                    return Err("too many chunk names".into());
-                }
-                names.push(name);
-                rest = &rest[(end + 1).min(rest.len())..];
-            }
-            // Index: entries sorted by (frame, name id), ended by location 0.
-            // Every slot is scanned, so that entries left after the end (a
-            // torn write) are seen and can be cleared.
-            let mut entries: Vec<Entry> = Vec::new();
-            let mut clean = true;
-            let mut ended = false;
-            let mut used_slots = 0;
-            let mut block = Vec::new();
-            let mut i = 0;
-            while i < index_n {
-                let k = BLOCK.min(index_n - i);
-                block.resize((k * ENTRY) as usize, 0);
-                read_at(&mut src, index_at + i * ENTRY, &mut block)?;
-                for (slot, e) in block.chunks_exact(ENTRY as usize).enumerate() {
-                    if e.iter().any(|&b| b != 0) {
-                        used_slots = i + slot as u64 + 1;
-                    }
-                    let location = ne_u64(e, 16);
-                    if ended {
-                        if e.iter().any(|&b| b != 0) {
-                            clean = false;
-                        }
-                        continue;
-                    }
-                    if location == 0 {
-                        ended = true;
-                        if e.iter().any(|&b| b != 0) {
-                            clean = false;
-                        }
-                        continue;
-                    }
-                    let entry = Entry {
-                        frame: ne_u64(e, 0),
-                        rows: ne_u64(e, 8),
-                        location,
-                        columns: u32::from_ne_bytes(e[24..28].try_into().expect("4")),
-                        id: u16::from_ne_bytes(e[28..30].try_into().expect("2")),
-                        data_type: e[30],
-                    };
-                    let flags = e[31];
-                    let size = size_of_type(entry.data_type)
-                        .and_then(|s| entry.rows.checked_mul(s))
-                        .and_then(|s| s.checked_mul(u64::from(entry.columns)));
-                    let fits = size
-                        .and_then(|s| location.checked_add(s))
-                        .is_some_and(|end| location >= HEADER && end <= len);
-                    let ordered = match entries.last() {
-                        None => entry.frame == 0,
-                        Some(p) => {
-                            (entry.frame == p.frame && entry.id > p.id)
-                                || entry.frame == p.frame + 1
-                        }
-                    };
-                    if !fits
-                        || !ordered
-                        || flags != 0
-                        || entry.columns == 0
-                        || (entry.id as usize) >= names.len()
-                        || entry.frame >= index_n
-                    {
-                        // The first entry that makes no sense ends the index.
-                        clean = false;
-                        ended = true;
-                        continue;
-                    }
-                    entries.push(entry);
-                }
-                i += k;
-            }
-            let mut frame_start = vec![0usize];
-            for (k, e) in entries.iter().enumerate() {
-                if k > 0 && e.frame != entries[k - 1].frame {
-                    frame_start.push(k);
-                }
-            }
-            if entries.is_empty() {
-                frame_start.clear();
-            }
-            frame_start.push(entries.len());
-            let mut me = GsdReader {
-                src,
-                len,
-                application,
-                schema,
-                schema_version: ((sv >> 16) as u16, (sv & 0xffff) as u16),
-                names,
-                entries,
-                frame_start,
-                whole: 0,
-                clean,
-                index_at,
-                used_slots,
-            };
-            // Whole frames: those with every chunk of frame 0, up to the first that lacks one.
-            let frames = me.indexed_frames();
-            let ids = |f: u64, m: &Self| -> Vec<u16> {
-                m.chunks(f).iter().map(|e| e.id).collect::<Vec<_>>()
-            };
-            if frames > 0 {
-                let first = ids(0, &me);
-                me.whole = (0..frames).take_while(|&f| ids(f, &me) == first).count() as u64;
-            }
-            if me.whole != frames {
-                me.clean = false;
-            }
-            Ok(me)
-        }
-
-        /// Frames with at least one index entry.
-        pub fn indexed_frames(&self) -> u64 {
-            self.frame_start.len() as u64 - 1
-        }
-
-        /// Frames that are whole (every chunk of frame 0), from frame 0 on.
-        pub fn whole_frames(&self) -> u64 {
-            self.whole
-        }
-
-        /// Whether the index ends cleanly after whole frames (nothing torn).
-        pub fn is_clean(&self) -> bool {
-            self.clean
-        }
-
-        /// Bytes in the file.
-        pub fn len(&self) -> u64 {
-            self.len
-        }
-
-        /// Whether the file is empty (never: a GSD file has a header).
-        pub fn is_empty(&self) -> bool {
-            self.len == 0
-        }
-
-        /// The application that wrote the file.
-        pub fn application(&self) -> &str {
-            &self.application
-        }
-
-        /// The schema name and version.
-        pub fn schema(&self) -> (&str, (u16, u16)) {
-            (&self.schema, self.schema_version)
-        }
-
-        /// The index entries of `frame` (empty past the last).
-        pub fn chunks(&self, frame: u64) -> &[Entry] {
-            let f = frame as usize;
-            if f + 1 >= self.frame_start.len() {
-                return &[];
-            }
-            &self.entries[self.frame_start[f]..self.frame_start[f + 1]]
-        }
-
-        /// The name of a chunk.
-        pub fn name(&self, e: &Entry) -> &str {
-            &self.names[e.id as usize]
-        }
-
-        /// Reads the data of one chunk.
-        pub fn data(&mut self, e: &Entry) -> Result<Vec<u8>, String> {
-            let mut buf = vec![0u8; e.bytes() as usize];
-            read_at(&mut self.src, e.location, &mut buf)?;
-            Ok(buf)
-        }
-
-        /// Every chunk of `frame`, with its data.
-        pub fn frame(&mut self, frame: u64) -> Result<Vec<Chunk>, String> {
-            let entries = self.chunks(frame).to_vec();
-            entries
-                .iter()
-                .map(|e| {
-                    Ok(Chunk {
-                        name: self.name(e).to_string(),
-                        data_type: e.data_type,
-                        rows: e.rows,
-                        columns: e.columns,
-                        data: self.data(e)?,
-                    })
-                })
-                .collect()
-        }
-
-        /// The `configuration/step` of `frame`, if it has one.
-        pub fn step(&mut self, frame: u64) -> Result<Option<u64>, String> {
-            let Some(e) = self
-                .chunks(frame)
-                .iter()
-                .find(|e| self.names[e.id as usize] == "configuration/step")
-                .cloned()
-            else {
-                return Ok(None);
-            };
-            if e.data_type != 4 || e.rows != 1 || e.columns != 1 {
-                return Err(format!("frame {frame}: configuration/step is not one u64"));
-            }
-            let d = self.data(&e)?;
-            Ok(Some(u64::from_ne_bytes(
-                d[..8].try_into().expect("8 bytes"),
-            )))
-        }
-    }
-
-    /// Opens the GSD file at `path` for reading.
-    pub fn open(path: &Path) -> Result<GsdReader<std::io::BufReader<std::fs::File>>, String> {
-        let f = std::fs::File::open(path)
-            .map_err(|e| format!("cannot open {}: {e}", path.display()))?;
-        GsdReader::new(std::io::BufReader::new(f)).map_err(|e| format!("{}: {e}", path.display()))
-    }
 
     /// Keeps the first `keep` frames of the trajectory at `path` and drops
     /// the rest, checking first that frame `keep − 1` is whole and at
@@ -1129,7 +728,7 @@ pub mod trajectory {
     /// leaves the kept frames and a shorter tail of entries, which the next
     /// call clears.
     pub fn truncate(path: &Path, keep: u64, last_step: u64) -> Result<(), String> {
-        let mut r = open(path)?;
+        let r = open(path)?;
         let whole = r.whole_frames();
         if whole < keep {
             return Err(format!(
@@ -1150,12 +749,7 @@ pub mod trajectory {
                 ));
             }
         }
-        let first = r
-            .frame_start
-            .get(keep as usize)
-            .copied()
-            .unwrap_or(r.entries.len()) as u64;
-        let (index_at, used) = (r.index_at, r.used_slots);
+        let (first, index_at, used) = r.slots_from(keep);
         drop(r);
         if first >= used {
             return Ok(());

@@ -164,6 +164,11 @@ fn kick_drift_chunk<const KICKS: u8>(
             unsafe { four::kick_drift::<KICKS>(x, v, f, reference, h, dt, limit2) };
         start = x.len() / 2 * 2;
     }
+    // The self-check's deliberate error in one lane (tests only).
+    #[cfg(test)]
+    if start > 0 {
+        crate::simd::tamper(crate::simd::Fault::KickDrift, &mut x[0].x);
+    }
     let check = !reference.is_empty();
     for k in start..x.len() {
         for _ in 0..KICKS {

@@ -23,6 +23,7 @@ pub mod geometry;
 pub mod initial;
 pub mod integrator;
 pub mod lifecycle;
+pub mod lock;
 pub mod measure;
 pub mod model;
 pub mod neighbours;
@@ -30,6 +31,8 @@ pub mod orientation;
 pub mod output;
 pub mod random;
 pub mod runner;
+pub mod selfcheck;
+pub mod simd;
 pub mod simulation;
 pub mod tissue;
 

@@ -23,6 +23,12 @@ struct Cli {
     /// are still printed).
     #[arg(long, global = true)]
     quiet: bool,
+    /// SIMD paths: `auto` (the best this CPU has whose bits a check at
+    /// start agrees with the bead-by-bead loops), or force `scalar`, `avx2`
+    /// or `avx512` (default: CEDEM_SIMD, else auto).
+    #[arg(long, global = true, value_name = "LEVEL",
+          value_parser = ["auto", "scalar", "avx2", "avx512"])]
+    simd: Option<String>,
 }
 
 #[derive(Subcommand)]
@@ -212,6 +218,16 @@ fn main() -> ExitCode {
         return ExitCode::from(2);
     }
     let quiet = cli.quiet;
+    if let Some(level) = &cli.simd {
+        let request = cedem::simd::Request::parse(level).expect("clap checked the value");
+        if let Err(e) = cedem::simd::request(request) {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    // The lane loops checked against the bead-by-bead ones before anything
+    // uses them (a few milliseconds).
+    cedem::selfcheck::resolve();
     match cli.command {
         Command::Bench {
             beads,
@@ -358,7 +374,11 @@ fn main() -> ExitCode {
                 }
                 Err(e) => {
                     eprintln!("error: {e}");
-                    ExitCode::from(if e.starts_with("initial state") { 2 } else { 1 })
+                    // A scenario that cannot start and a directory another
+                    // process holds are refusals; the rest are failures.
+                    let refused =
+                        e.starts_with("initial state") || e.starts_with(cedem::lock::REFUSED);
+                    ExitCode::from(if refused { 2 } else { 1 })
                 }
             }
         }
@@ -387,10 +407,12 @@ fn main() -> ExitCode {
                     );
                     exit_status(&report.outcome, &dir)
                 }
+                Err(runner::ResumeError::Scenario(errors)) => report(errors),
                 Err(e) => {
                     eprintln!("error: {e}");
                     ExitCode::from(match e {
                         runner::ResumeError::Refused(_) => 2,
+                        runner::ResumeError::Scenario(_) => 2,
                         runner::ResumeError::Failed(_) => 1,
                     })
                 }
@@ -583,23 +605,26 @@ fn base_scenario(path: Option<&Path>) -> Result<Scenario, ExitCode> {
     }
 }
 
+/// Prints scenario errors for people (file, line and key, then the line
+/// itself) and returns exit status 2.
+fn report(errors: Vec<ConfigError>) -> ExitCode {
+    for e in errors {
+        if e.line.is_some() {
+            // The report's first line names file, line and key; then the snippet.
+            eprintln!("{:?}", miette::Report::new(e));
+        } else {
+            eprintln!("error: {e}");
+            if let Some(h) = &e.help {
+                eprintln!("  help: {h}");
+            }
+        }
+    }
+    ExitCode::from(2)
+}
+
 /// Loads and validates a scenario, including its initial state; prints the
 /// errors and returns exit status 2 on failure.
 fn load(path: &Path, set: &[String]) -> Result<Scenario, ExitCode> {
-    let report = |errors: Vec<ConfigError>| {
-        for e in errors {
-            if e.line.is_some() {
-                // The report's first line names file, line and key; then the snippet.
-                eprintln!("{:?}", miette::Report::new(e));
-            } else {
-                eprintln!("error: {e}");
-                if let Some(h) = &e.help {
-                    eprintln!("  help: {h}");
-                }
-            }
-        }
-        ExitCode::from(2)
-    };
     let s = config::load_file(path, set).map_err(report)?;
     // An initial state that does not fit is a scenario error too.
     let model = cedem::model::Model::from_scenario(&s);

@@ -3,17 +3,17 @@
 //! a checkpoint. The physics lives in [`Simulation`].
 
 use crate::checkpoint::{self, Schedule, Status};
-use crate::config::Scenario;
+use crate::config::{ConfigError, Scenario};
 use crate::forces::Contacts;
+use crate::lock::{self, DirLock};
 use crate::measure::{self, Frame};
 use crate::model::Domain;
-use crate::output::gsd::{Trajectory, chain};
+use crate::output::gsd::Trajectory;
 use crate::output::record::FrameRecord;
 use crate::output::render::{RenderOptions, render_png};
 use crate::output::tables::{self, CellFrames};
 use crate::output::vtk::{self, Series};
 use crate::simulation::{BlowUp, Simulation};
-use hoomd_gsd::file_layer::{GsdFile, Mode};
 use serde_json::json;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -73,12 +73,17 @@ const RUN_FILES: [&str; 4] = [
 ];
 
 /// Why [`resume`] did not continue a run.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub enum ResumeError {
     /// The directory holds no checkpoint, or one that is refused (truncated,
     /// corrupted, another format version), or outputs that do not belong to
-    /// it; nothing was written. Bad input: exit status 2.
+    /// it, or another process holds it; nothing was written. Bad input:
+    /// exit status 2.
     Refused(String),
+    /// `DIR/scenario.toml` does not load (the errors of `cedem run`: file,
+    /// line, key), or sets a value other than the checkpoint's; nothing was
+    /// written. Bad input: exit status 2.
+    Scenario(Vec<ConfigError>),
     /// The run resumed but failed while running (an I/O error): exit status 1.
     Failed(String),
 }
@@ -87,12 +92,17 @@ impl std::fmt::Display for ResumeError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             ResumeError::Refused(e) | ResumeError::Failed(e) => write!(f, "{e}"),
+            ResumeError::Scenario(errors) => {
+                let text: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
+                write!(f, "{}", text.join("\n"))
+            }
         }
     }
 }
 
 /// Runs a validated scenario into `opts.out`.
 pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Report, String> {
+    crate::selfcheck::resolve();
     let pool = pool(opts.threads)?;
     let threads = pool.current_num_threads();
     pool.install(|| run_in_pool(scenario, opts, threads))
@@ -105,6 +115,7 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Report, String> {
 /// run only rewrites the final outputs. `opts.force` and `opts.vtk` are
 /// ignored: the VTK series goes on if the run has one.
 pub fn resume(opts: &RunOptions) -> Result<Report, ResumeError> {
+    crate::selfcheck::resolve();
     let pool = pool(opts.threads).map_err(ResumeError::Failed)?;
     let threads = pool.current_num_threads();
     pool.install(|| resume_in_pool(opts, threads))
@@ -118,7 +129,13 @@ pub fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
         .map_err(|e| format!("cannot start {threads} threads: {e}"))
 }
 
-fn prepare_dir(out: &Path, force: bool) -> Result<(), String> {
+/// Makes `out` ready for a new run and takes its lock: refused when another
+/// process holds the directory (even with `force`), or when it holds a run
+/// and `force` is not set (then nothing is written).
+fn prepare_dir(out: &Path, force: bool) -> Result<DirLock, String> {
+    if let Some(refusal) = lock::holder(out) {
+        return Err(refusal);
+    }
     if out.exists() {
         let taken: Vec<&str> = RUN_FILES
             .iter()
@@ -134,18 +151,19 @@ fn prepare_dir(out: &Path, force: bool) -> Result<(), String> {
                 out.display()
             ));
         }
-        // A stale checkpoint must never resume into the new run's outputs,
-        // nor a stale VTK series make a resume write one.
-        for f in [checkpoint::FILE_NAME, checkpoint::BLOWUP_FILE_NAME] {
-            let p = out.join(f);
-            if p.exists() {
-                std::fs::remove_file(&p)
-                    .map_err(|e| format!("cannot remove {}: {e}", p.display()))?;
-            }
-        }
-        Series::remove(&out.join(vtk::DIR_NAME))?;
     }
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let held = lock::lock(out)?;
+    // A stale checkpoint must never resume into the new run's outputs,
+    // nor a stale VTK series make a resume write one.
+    for f in [checkpoint::FILE_NAME, checkpoint::BLOWUP_FILE_NAME] {
+        let p = out.join(f);
+        if p.exists() {
+            std::fs::remove_file(&p).map_err(|e| format!("cannot remove {}: {e}", p.display()))?;
+        }
+    }
+    Series::remove(&out.join(vtk::DIR_NAME))?;
+    Ok(held)
 }
 
 fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<Report, String> {
@@ -153,7 +171,8 @@ fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<
     // cannot start writes nothing.
     let sim = Simulation::new(scenario.clone())
         .map_err(|e| format!("initial state: key `{}`: {}", e.key, e.message))?;
-    prepare_dir(&opts.out, opts.force)?;
+    // Held until the run returns; the kernel releases it if the process dies.
+    let _lock = prepare_dir(&opts.out, opts.force)?;
     let out = &opts.out;
     tables::write_atomic(
         &out.join("scenario.toml"),
@@ -178,13 +197,15 @@ fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<
     // Resumable from the start.
     s.checkpoint(Status::Running, checkpoint::FILE_NAME)?;
     tracing::info!(
-        "running {}: {} cells, {} beads, {} steps of dt = {} on {threads} threads, seed {}",
+        "running {}: {} cells, {} beads, {} steps of dt = {} on {threads} threads, seed {}, \
+         SIMD {}",
         opts.out.display(),
         s.sim.n_cells(),
         s.sim.tissue.n_beads(),
         s.sim.total_steps,
         s.sim.scenario.run.dt,
-        s.sim.scenario.run.seed
+        s.sim.scenario.run.seed,
+        crate::simd::level().name()
     );
     let ran = s.drive()?;
     s.finish(ran, threads, None)
@@ -206,6 +227,9 @@ fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeErr
             dir.display()
         )));
     }
+    // Held until the resumed run returns; the kernel releases it if the
+    // process dies.
+    let _lock = lock::lock(dir).map_err(refused)?;
     let ck = checkpoint::read(&path)
         .map_err(|e| refused(format!("cannot resume from {}: {e}", path.display())))?;
     if ck.status == Status::BlewUp {
@@ -223,6 +247,7 @@ fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeErr
             crate::VERSION
         );
     }
+    check_scenario_file(dir, &ck.scenario)?;
     let (sim, status, schedule, series) = ck.into_parts();
     let traj_path = dir.join("trajectory.gsd");
     checkpoint::trajectory::truncate(&traj_path, schedule.frames, schedule.last_frame_step)
@@ -245,6 +270,98 @@ fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeErr
         .map_err(ResumeError::Failed)
 }
 
+/// Checks `DIR/scenario.toml` against the scenario of the checkpoint that
+/// a resume continues (the run's parameters, which the checkpoint holds):
+/// a file that does not load is refused with the errors `cedem run` gives
+/// (file, line, key); one that loads to other values is refused naming each
+/// changed key, since a resumed run keeps its parameters; an edit that
+/// changes no value (a comment, spacing, the order of keys) is accepted.
+/// A missing file is written again from the checkpoint.
+fn check_scenario_file(dir: &Path, scenario: &Scenario) -> Result<(), ResumeError> {
+    let path = dir.join("scenario.toml");
+    if !path.exists() {
+        let text = tables::scenario_toml(scenario).map_err(ResumeError::Failed)?;
+        tables::write_atomic(&path, text.as_bytes()).map_err(ResumeError::Failed)?;
+        tracing::warn!(
+            "{} was missing: written again from the checkpoint",
+            path.display()
+        );
+        return Ok(());
+    }
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| ResumeError::Refused(format!("cannot read {origin}: {e}")))?;
+    let edited = crate::config::load_str(&origin, &text, &[]).map_err(ResumeError::Scenario)?;
+    if edited == *scenario {
+        return Ok(());
+    }
+    let as_value = |s: &Scenario| toml::Value::try_from(s).unwrap_or(toml::Value::Boolean(false));
+    let mut changed = Vec::new();
+    changed_keys(&as_value(&edited), &as_value(scenario), "", &mut changed);
+    if changed.is_empty() {
+        changed.push((String::new(), "?".into(), "?".into()));
+    }
+    let errors = changed
+        .into_iter()
+        .map(|(key, new, old)| {
+            let mut e = crate::config::load::located(
+                &origin,
+                &text,
+                &[],
+                &key,
+                format!(
+                    "set to {new}, but the run in {} was started with {old} (its checkpoint): \
+                     a resumed run keeps its parameters",
+                    dir.display()
+                ),
+            );
+            e.help = Some(format!(
+                "put back {old} to resume, or start a new run with the edited file: \
+                 `cedem run {origin} --out NEW_DIR`"
+            ));
+            e
+        })
+        .collect();
+    Err(ResumeError::Scenario(errors))
+}
+
+/// The dotted keys (`a.b`, `a[2].b`) where `new` and `old` differ, with the
+/// two values.
+fn changed_keys(
+    new: &toml::Value,
+    old: &toml::Value,
+    at: &str,
+    out: &mut Vec<(String, String, String)>,
+) {
+    use toml::Value;
+    let join = |k: &str| {
+        if at.is_empty() {
+            k.to_string()
+        } else {
+            format!("{at}.{k}")
+        }
+    };
+    match (new, old) {
+        (Value::Table(a), Value::Table(b)) => {
+            let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            let none = Value::String("(not set)".into());
+            for k in keys {
+                let (x, y) = (a.get(k).unwrap_or(&none), b.get(k).unwrap_or(&none));
+                changed_keys(x, y, &join(k), out);
+            }
+        }
+        (Value::Array(a), Value::Array(b)) if a.len() == b.len() => {
+            for (k, (x, y)) in a.iter().zip(b).enumerate() {
+                changed_keys(x, y, &format!("{at}[{k}]"), out);
+            }
+        }
+        _ if new != old => out.push((at.to_string(), new.to_string(), old.to_string())),
+        _ => {}
+    }
+}
+
 /// The outputs of a resumed run that are rebuilt from its trajectory's
 /// first `keep` frames (after the truncation to the checkpoint):
 /// `cell_frames.csv`, and the VTK series if the run has one.
@@ -254,8 +371,7 @@ fn resume_per_frame(
     keep: u64,
     domain: &Domain,
 ) -> Result<PerFrame, String> {
-    let gsd = GsdFile::open(traj_path, Mode::Read)
-        .map_err(|e| format!("cannot open {}: {}", traj_path.display(), chain(&e)))?;
+    let gsd = crate::output::gsd_read::open(traj_path)?;
     let cell_frames =
         CellFrames::rebuild(&dir.join(tables::CELL_FRAMES_NAME), &gsd, traj_path, keep)?;
     let vdir = dir.join(vtk::DIR_NAME);

@@ -3,20 +3,27 @@
 //! (bit flips, interesting bytes and numbers, inserted, deleted, duplicated
 //! and spliced ranges, truncation, TOML tokens) and must neither panic, nor
 //! hang, nor allocate without bound. A counting allocator records the
-//! largest single allocation and the peak of live bytes.
+//! largest single allocation and the peak of live bytes. The readers of a
+//! run directory (`RunData`, behind `cedem analyze`, `render`, `convert`
+//! and `cedem.load`) get a trajectory cut at every chunk boundary and a few
+//! bytes around it, with damaged index entries and a wrong layout, and with
+//! mutated bytes; the entry points themselves get a sample of them.
 //!
-//! The always-on runs feed 40 000 inputs per reader (120 000 in all); set
-//! `CEDEM_FUZZ_INPUTS=N` for N per reader.
+//! The always-on runs feed 40 000 inputs per reader (120 000 in all) and
+//! 4 000 mutated trajectories to the run readers; set
+//! `CEDEM_FUZZ_INPUTS=N` for N per reader (N/10 for the run readers).
 
-use cedem::checkpoint::{self, Schedule, Status, trajectory};
+use cedem::analysis::read::RunData;
+use cedem::checkpoint::{self, Schedule, Status};
 use cedem::config::{self, Scenario};
 use cedem::measure;
 use cedem::output::gsd::Trajectory;
+use cedem::output::gsd_read;
 use cedem::output::tables;
 use cedem::simulation::Simulation;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The system allocator, counting.
@@ -450,7 +457,7 @@ fn gsd_bytes() -> Vec<u8> {
 fn gsd_reader_survives_mutated_files() {
     quiet_panics();
     let seed = gsd_bytes();
-    let clean = trajectory::GsdReader::new(std::io::Cursor::new(seed.clone())).unwrap();
+    let clean = gsd_read::GsdReader::new(std::io::Cursor::new(seed.clone())).unwrap();
     assert_eq!(clean.whole_frames(), 3);
     assert!(clean.is_clean());
     let index_at = u64::from_ne_bytes(seed[8..16].try_into().unwrap()) as usize;
@@ -469,8 +476,8 @@ fn gsd_reader_survives_mutated_files() {
         let bytes = mutate(&mut r, &seed, &corpus, &focus);
         let mut accepted_clean = false;
         no_panic("GsdReader", &bytes, || {
-            match trajectory::GsdReader::new(std::io::Cursor::new(bytes.clone())) {
-                Ok(mut g) => {
+            match gsd_read::GsdReader::new(std::io::Cursor::new(bytes.clone())) {
+                Ok(g) => {
                     for f in 0..g.indexed_frames() {
                         let _ = g.frame(f);
                         let _ = g.step(f);
@@ -498,4 +505,306 @@ fn gsd_reader_survives_mutated_files() {
         "GSD reader: {n} mutated inputs, {opened} opened, {refused} refused, {cross_checked} clean ones also opened by hoomd-gsd"
     );
     assert_eq!(opened + refused, n);
+}
+
+/// A run directory's scenario and trajectory, written by the runner: 31
+/// frames of three small growing cells, synced at every fifth frame (a
+/// checkpoint), so that the index moved three times. Made once per process.
+fn run_files() -> (Scenario, Vec<u8>) {
+    static FILES: std::sync::OnceLock<(Scenario, Vec<u8>)> = std::sync::OnceLock::new();
+    FILES.get_or_init(write_run_files).clone()
+}
+
+fn write_run_files() -> (Scenario, Vec<u8>) {
+    let dir = std::env::temp_dir().join(format!("cedem-fuzz-{}-run", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let s = config::load_file(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/mixture.toml"),
+        &[
+            "initial.count=3".into(),
+            "domain.size=[5.0,5.0]".into(),
+            "mechanics.beads_per_cell=8".into(),
+            "initial.area=0.3".into(),
+            "run.duration=0.03".into(),
+            "run.output_interval=0.001".into(),
+            "run.checkpoint_interval=0.005".into(),
+            "division.interval=0.001".into(),
+        ],
+    )
+    .unwrap();
+    let opts = cedem::runner::RunOptions {
+        out: dir.clone(),
+        force: false,
+        threads: 1,
+        progress: false,
+        stop: Default::default(),
+        vtk: false,
+    };
+    cedem::runner::run(s, &opts).unwrap();
+    let scenario = cedem::analysis::read::load_scenario(&dir.join("scenario.toml")).unwrap();
+    let bytes = std::fs::read(dir.join("trajectory.gsd")).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    (scenario, bytes)
+}
+
+/// The run in `bytes` as the readers open it: every frame read (record and
+/// tissue), checked against `clean` chunk for chunk where `same` (the
+/// frames' data unchanged). The frames read, or why none could be.
+fn read_run(
+    scenario: &Scenario,
+    bytes: &[u8],
+    clean: &[Vec<gsd_read::Chunk>],
+    same: bool,
+) -> Result<usize, String> {
+    let dir = Path::new("fuzz-run");
+    let run = RunData::from_source(dir, scenario.clone(), std::io::Cursor::new(bytes.to_vec()))?;
+    let n = run.n_frames();
+    for k in 0..n {
+        let rec = run.record(k);
+        let tissue = run.tissue(k);
+        let _ = run.header(k);
+        if same {
+            let chunks = run.gsd().frame(k as u64).unwrap();
+            assert!(
+                chunks == clean[k],
+                "frame {k} read differs from the one written"
+            );
+            rec.unwrap();
+            tissue.unwrap();
+        }
+    }
+    if same {
+        assert!(n <= clean.len());
+    }
+    Ok(n)
+}
+
+/// The frames whose every chunk lies before byte `cut`.
+fn wholly_before(clean: &gsd_read::GsdReader<std::io::Cursor<Vec<u8>>>, cut: u64) -> usize {
+    (0..clean.whole_frames())
+        .take_while(|&f| {
+            clean
+                .chunks(f)
+                .iter()
+                .all(|e| e.location + e.bytes() <= cut)
+        })
+        .count()
+}
+
+#[test]
+fn run_readers_take_the_whole_frames_of_a_trajectory_cut_anywhere() {
+    quiet_panics();
+    let (scenario, seed) = run_files();
+    let clean = gsd_read::GsdReader::new(std::io::Cursor::new(seed.clone())).unwrap();
+    assert!(clean.is_clean());
+    let frames: Vec<Vec<gsd_read::Chunk>> = (0..clean.whole_frames())
+        .map(|f| clean.frame(f).unwrap())
+        .collect();
+    assert_eq!(frames.len(), 31);
+    assert_eq!(read_run(&scenario, &seed, &frames, true), Ok(31));
+    // Every chunk boundary, the header's fields, the index's and the name
+    // list's, and a few bytes around each.
+    let index_at = u64::from_ne_bytes(seed[8..16].try_into().unwrap());
+    let mut marks: Vec<u64> = vec![0, 8, 16, 24, 32, 256, 4352, 5376, index_at];
+    for f in 0..clean.whole_frames() {
+        for e in clean.chunks(f) {
+            marks.extend([e.location, e.location + e.bytes()]);
+        }
+    }
+    let len = seed.len() as u64;
+    let mut cuts: Vec<u64> = marks
+        .iter()
+        .flat_map(|&m| (-3i64..=3).map(move |d| m as i64 + d))
+        .filter(|&c| c >= 0 && c < len as i64)
+        .map(|c| c as u64)
+        .collect();
+    cuts.sort();
+    cuts.dedup();
+    let (mut read, mut best, mut refused) = (0usize, 0usize, 0usize);
+    for &cut in &cuts {
+        let bytes = &seed[..cut as usize];
+        let want = wholly_before(&clean, cut);
+        let mut got = None;
+        no_panic("RunData on a cut trajectory", bytes, || {
+            got = Some(read_run(&scenario, bytes, &frames, true));
+        });
+        match got.expect("ran") {
+            Ok(n) => {
+                assert_eq!(n, want, "cut at byte {cut} of {len}");
+                read += n;
+            }
+            Err(e) => {
+                assert_eq!(want, 0, "cut at byte {cut} of {len}: {e}");
+                refused += 1;
+            }
+        }
+        best += want;
+    }
+    check_memory("run readers, cut trajectories");
+    eprintln!(
+        "run readers: {} cuts, {read} frames read of the {best} whole, {refused} refused \
+         (cut before frame 0 was whole)",
+        cuts.len()
+    );
+    assert_eq!(read, best);
+}
+
+#[test]
+fn run_readers_survive_damaged_indexes_wrong_layouts_and_mutated_bytes() {
+    quiet_panics();
+    let (scenario, seed) = run_files();
+    let clean = gsd_read::GsdReader::new(std::io::Cursor::new(seed.clone())).unwrap();
+    let frames: Vec<Vec<gsd_read::Chunk>> = (0..clean.whole_frames())
+        .map(|f| clean.frame(f).unwrap())
+        .collect();
+    let total = frames.len();
+    let index_at = u64::from_ne_bytes(seed[8..16].try_into().unwrap()) as usize;
+    let slots = clean.chunks(clean.whole_frames() - 1).len() * total;
+    let mut r = Rng(0x1ead);
+    // One field of one index entry of a frame after the first changed: the
+    // type, the columns, the rows, the name id or the data's location.
+    // The frame's data is whole, so the readers still read every frame.
+    let mut entries = 0;
+    for _ in 0..400 {
+        let slot = 27 + r.below(slots - 27);
+        let e = index_at + 32 * slot;
+        let mut bytes = seed.clone();
+        let (at, width) = *r.pick(&[(30, 1), (24, 4), (8, 8), (28, 2), (16, 8)]);
+        let old = bytes[e + at..e + at + width].to_vec();
+        while bytes[e + at..e + at + width] == old[..] {
+            for b in &mut bytes[e + at..e + at + width] {
+                *b = if r.below(2) == 0 {
+                    r.next() as u8
+                } else {
+                    *b ^ 1
+                };
+            }
+        }
+        let mut got = None;
+        no_panic("RunData on a damaged index", &bytes, || {
+            got = Some(read_run(&scenario, &bytes, &frames, true));
+        });
+        assert_eq!(got.unwrap(), Ok(total), "index slot {slot}, bytes {at}..");
+        entries += 1;
+    }
+    // A wrong layout: a chunk renamed in the name list (frame 0 lacks it),
+    // another GSD schema name, another application.
+    let names_at = u64::from_ne_bytes(seed[24..32].try_into().unwrap()) as usize;
+    let name = b"log/time\0";
+    let at = names_at
+        + seed[names_at..]
+            .windows(name.len())
+            .position(|w| w == name)
+            .unwrap();
+    let mut renamed = seed.clone();
+    renamed[at + 7] = b'x';
+    let e = read_run(&scenario, &renamed, &frames, false).unwrap_err();
+    assert!(e.contains("log/time"), "{e}");
+    for (field, text) in [
+        (112usize, b"other\0".as_slice()),
+        (48, b"someone\0".as_slice()),
+    ] {
+        let mut other = seed.clone();
+        other[field..field + text.len()].copy_from_slice(text);
+        // The layout is what counts, not the names in the header.
+        assert_eq!(read_run(&scenario, &other, &frames, true), Ok(total));
+    }
+    // Mutated bytes anywhere, the header, index and names half the time.
+    let focus = [
+        (0, 256),
+        (index_at, index_at + 32 * slots),
+        (names_at, names_at + 1024),
+    ];
+    let corpus = vec![seed.clone()];
+    let n = inputs_per_reader() / 10;
+    let (mut opened, mut refused, mut read) = (0usize, 0usize, 0usize);
+    for _ in 0..n {
+        let bytes = mutate(&mut r, &seed, &corpus, &focus);
+        no_panic("RunData on mutated bytes", &bytes, || {
+            match read_run(&scenario, &bytes, &frames, false) {
+                Ok(k) => {
+                    opened += 1;
+                    read += k;
+                }
+                Err(_) => refused += 1,
+            }
+        });
+    }
+    check_memory("run readers, mutated trajectories");
+    eprintln!(
+        "run readers: {entries} damaged index entries (every frame read each time), 3 wrong \
+         layouts, {n} mutated trajectories ({opened} opened, {read} frames read, {refused} \
+         refused)"
+    );
+    assert_eq!(opened + refused, n);
+}
+
+/// `cedem analyze`, `render` and `convert` on damaged trajectories: cut
+/// short, index entries damaged, bytes mutated. None panics; on a file
+/// whose frames are whole up to the damage, each succeeds.
+#[test]
+fn analyze_render_and_convert_survive_damaged_trajectories() {
+    use cedem::analysis::{analyze, render};
+    quiet_panics();
+    let (scenario, seed) = run_files();
+    let clean = gsd_read::GsdReader::new(std::io::Cursor::new(seed.clone())).unwrap();
+    let dir = std::env::temp_dir().join(format!("cedem-fuzz-{}-entry", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("scenario.toml"),
+        tables::scenario_toml(&scenario).unwrap(),
+    )
+    .unwrap();
+    let len = seed.len();
+    let index_at = u64::from_ne_bytes(seed[8..16].try_into().unwrap()) as usize;
+    let mut r = Rng(0xe7e7);
+    let mut inputs: Vec<(String, Vec<u8>, bool)> = Vec::new();
+    for k in 1..=6 {
+        let cut = len * (4 + k) / 12;
+        inputs.push((format!("cut at byte {cut}"), seed[..cut].to_vec(), true));
+    }
+    for _ in 0..4 {
+        let slot = 27 + r.below(27 * 30);
+        let mut b = seed.clone();
+        b[index_at + 32 * slot + 30] ^= 0x20;
+        inputs.push((format!("index slot {slot} damaged"), b, true));
+    }
+    let corpus = vec![seed.clone()];
+    for k in 0..6 {
+        let b = mutate(&mut r, &seed, &corpus, &[]);
+        inputs.push((format!("mutated input {k}"), b, false));
+    }
+    let out = |what: &str| -> PathBuf { dir.join(what) };
+    for (what, bytes, whole) in &inputs {
+        std::fs::write(dir.join("trajectory.gsd"), bytes).unwrap();
+        let expect = wholly_before(&clean, bytes.len() as u64) > 0 || !*whole;
+        let mut results = Vec::new();
+        no_panic(
+            &format!("the entry points on a trajectory {what}"),
+            bytes,
+            || {
+                results.push(
+                    analyze::analyze(&dir, &out("analysis"), &analyze::AnalyzeOptions::default())
+                        .map(|_| ()),
+                );
+                let opts = render::RenderOptions {
+                    frames: Some("0,-1".into()),
+                    ..Default::default()
+                };
+                results.push(render::render(&dir, &out("render"), &opts).map(|_| ()));
+                let opts = cedem::convert::ConvertOptions {
+                    vtk: true,
+                    csv: true,
+                };
+                results.push(cedem::convert::convert(&dir, &out("converted"), opts).map(|_| ()));
+            },
+        );
+        if *whole && expect {
+            for r in &results {
+                assert!(r.is_ok(), "{what}: {r:?}");
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -4,8 +4,9 @@
 //! checkpoints, every bad input of `tests/bad/` refused, and identical bits
 //! at 1, 2 and 4 threads.
 
-use cedem::checkpoint::{self, Schedule, Status, trajectory};
+use cedem::checkpoint::{self, Schedule, Status};
 use cedem::config::{DomainKind, Scenario};
+use cedem::output::gsd_read;
 use cedem::output::tables;
 use cedem::simulation::Simulation;
 use hoomd_gsd::file_layer::{GsdFile, Mode};
@@ -83,10 +84,10 @@ fn reference(name: &str, extra: &[&str]) -> (PathBuf, Duration) {
 }
 
 /// Every frame of a trajectory, chunk by chunk (name, type, shape, bytes).
-fn frames(path: &Path) -> Vec<Vec<trajectory::Chunk>> {
+fn frames(path: &Path) -> Vec<Vec<gsd_read::Chunk>> {
     // hoomd-gsd (what Python's gsd and OVITO read alike) opens it too.
     let g = GsdFile::open(path, Mode::Read).expect("hoomd-gsd opens the trajectory");
-    let mut r = trajectory::open(path).unwrap();
+    let r = gsd_read::open(path).unwrap();
     assert!(r.is_clean(), "{}: index not clean", path.display());
     assert_eq!(g.n_frames(), r.whole_frames(), "{}", path.display());
     (0..r.whole_frames()).map(|f| r.frame(f).unwrap()).collect()
@@ -429,7 +430,7 @@ fn a_full_disk_stops_the_run_and_keeps_the_checkpoint_and_whole_frames() {
     );
     let g = GsdFile::open(o.join("trajectory.gsd"), Mode::Read).unwrap();
     assert!(g.n_frames() >= ck.schedule.frames);
-    let mut tr = trajectory::open(&o.join("trajectory.gsd")).unwrap();
+    let tr = gsd_read::open(&o.join("trajectory.gsd")).unwrap();
     assert!(tr.whole_frames() >= ck.schedule.frames);
     for f in 0..tr.whole_frames() {
         assert_eq!(tr.frame(f).unwrap().len(), 27, "frame {f}");
@@ -520,7 +521,7 @@ fn a_blow_up_names_dt_and_a_stiffness_and_saves_the_last_good_state() {
     }
     assert_eq!(sim.tissue.checksum(), ck.tissue.checksum());
     // The trajectory ends with that state.
-    let mut tr = trajectory::open(&out.join("trajectory.gsd")).unwrap();
+    let tr = gsd_read::open(&out.join("trajectory.gsd")).unwrap();
     assert_eq!(tr.step(tr.whole_frames() - 1).unwrap(), Some(step));
     assert_eq!(summary(&out)["status"], "blew_up");
     std::fs::remove_dir_all(&out).unwrap();
@@ -614,7 +615,7 @@ fn a_torn_trajectory_index_keeps_its_whole_frames() {
     ]);
     assert!(r.status.success(), "{}", stderr(&r));
     let path = out.join("trajectory.gsd");
-    let whole = trajectory::open(&path).unwrap().whole_frames();
+    let whole = gsd_read::open(&path).unwrap().whole_frames();
     assert_eq!(whole, 6);
     // Tear the index: half an entry after the last one, as a write cut by
     // a crash would leave it.
@@ -632,14 +633,14 @@ fn a_torn_trajectory_index_keeps_its_whole_frames() {
     bytes[e + 16..e + 24].copy_from_slice(&near_end.to_ne_bytes());
     std::fs::write(&path, &bytes).unwrap();
     // (hoomd-gsd 1.4 refuses such a file as a whole: CorruptIndexEntry.)
-    let r = trajectory::open(&path).unwrap();
+    let r = gsd_read::open(&path).unwrap();
     assert!(!r.is_clean());
     assert_eq!(r.whole_frames(), 6);
     drop(r);
-    trajectory::truncate(&path, 4, 60).unwrap();
+    checkpoint::trajectory::truncate(&path, 4, 60).unwrap();
     // In place: the file keeps its length, the index its four whole frames.
     assert_eq!(std::fs::metadata(&path).unwrap().len(), bytes.len() as u64);
-    let r = trajectory::open(&path).unwrap();
+    let r = gsd_read::open(&path).unwrap();
     assert!(r.is_clean());
     assert_eq!(r.whole_frames(), 4);
     let g = GsdFile::open(&path, Mode::Read).unwrap();
@@ -647,11 +648,11 @@ fn a_torn_trajectory_index_keeps_its_whole_frames() {
     drop(g);
     // Nothing left to drop: a second call changes nothing.
     let before = std::fs::read(&path).unwrap();
-    trajectory::truncate(&path, 4, 60).unwrap();
+    checkpoint::trajectory::truncate(&path, 4, 60).unwrap();
     assert_eq!(std::fs::read(&path).unwrap(), before);
     // Asking for more frames than are whole, or a frame at another step, is refused.
-    assert!(trajectory::truncate(&path, 5, 100).is_err());
-    assert!(trajectory::truncate(&path, 3, 41).is_err());
+    assert!(checkpoint::trajectory::truncate(&path, 5, 100).is_err());
+    assert!(checkpoint::trajectory::truncate(&path, 3, 41).is_err());
     std::fs::remove_dir_all(&out).unwrap();
 }
 
@@ -858,5 +859,418 @@ fn a_stop_between_frames_saves_the_contacts_and_velocities_of_its_state() {
             assert_eq!(bits(x), bits(y), "{scenario}: {what} after step {step}");
         }
         std::fs::remove_dir_all(&out).unwrap();
+    }
+}
+
+/// Two processes cannot hold one run directory: while a run holds it, a
+/// `resume` and a `run --force` of the same directory are refused (status
+/// 2, naming the directory and the holder's process id); a `kill -9`'d
+/// holder leaves no stale lock, and the run resumes.
+#[test]
+fn a_run_directory_is_held_by_one_process_and_released_when_it_dies() {
+    let out = scratch("locked");
+    let o = out.to_str().unwrap();
+    let mut args = run_args(o, &["--threads", "1"]);
+    // Long enough to be caught running.
+    args.extend_from_slice(&["--set", "run.duration=30"]);
+    let mut holder = spawn(&args);
+    wait_for(&out.join(checkpoint::FILE_NAME), &mut holder);
+    assert!(holder.try_wait().unwrap().is_none(), "the run ended early");
+    let pid = holder.id().to_string();
+    let before = std::fs::read(out.join(checkpoint::FILE_NAME)).unwrap();
+    let mut forced = run_args(o, &["--force"]);
+    forced.extend_from_slice(&["--set", "run.duration=30"]);
+    for second in [vec!["resume", o], forced] {
+        let r = cedem(&second);
+        let err = stderr(&r);
+        assert_eq!(r.status.code(), Some(2), "{second:?}: {err}");
+        assert!(err.contains(&format!("cannot lock {o}")), "{err}");
+        assert!(err.contains(&format!("process {pid}")), "{err}");
+    }
+    // The refused processes changed nothing: the holder's checkpoint is its own.
+    assert!(holder.try_wait().unwrap().is_none());
+    let now = std::fs::read(out.join(checkpoint::FILE_NAME)).unwrap();
+    assert!(checkpoint::decode(&now).is_ok() && checkpoint::decode(&before).is_ok());
+    holder.kill().unwrap();
+    holder.wait().unwrap();
+    // Nothing holds it now: a new run takes it, and a resume after it.
+    let r = cedem(&run_args(o, &["--force", "--threads", "2"]));
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert_eq!(summary(&out)["status"], "completed");
+    let r = cedem(&["resume", o, "--quiet"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// `DIR/scenario.toml` edited by hand, then `cedem resume DIR`: an edit
+/// that breaks the file is refused with exactly the errors `cedem run`
+/// gives for it (status 2, file, line, key), one that changes a value is
+/// refused naming the key and both values, and neither writes anything; an
+/// edit that changes no value resumes, and a missing file is written again.
+#[test]
+fn a_hand_edited_scenario_in_a_run_directory_is_refused_like_cedem_run_or_resumed() {
+    let out = scratch("edited");
+    let o = out.to_str().unwrap();
+    let r = cedem(&[
+        "run",
+        "scenarios/filament-parallel.toml",
+        "--out",
+        o,
+        "--quiet",
+        "--set",
+        "run.duration=0.01",
+        "--set",
+        "run.checkpoint_interval=0.004",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let path = out.join("scenario.toml");
+    let original = std::fs::read_to_string(&path).unwrap();
+    let p = path.to_str().unwrap();
+    // The outputs, less the lock file (which every resume rewrites).
+    let outputs = || {
+        let mut f = files(&out);
+        f.retain(|(name, _)| name != cedem::lock::FILE_NAME);
+        f
+    };
+    let edits: [(&str, Box<dyn Fn(&str) -> String>); 3] = [
+        ("syntax", Box::new(|t| t.replacen("[run]", "[run", 1))),
+        (
+            "unknown key",
+            Box::new(|t| t.replacen("[run]", "[run]\nseeed = 4", 1)),
+        ),
+        (
+            "out of range",
+            Box::new(|t| t.replacen("dt = 0.0001", "dt = -0.0001", 1)),
+        ),
+    ];
+    for (what, edit) in &edits {
+        let text = edit(&original);
+        assert_ne!(text, original, "{what}");
+        std::fs::write(&path, &text).unwrap();
+        let before = outputs();
+        let r = cedem(&["resume", o]);
+        assert_eq!(r.status.code(), Some(2), "{what}: {}", stderr(&r));
+        assert!(
+            stderr(&r).contains(&format!("{p}:")),
+            "{what}: {}",
+            stderr(&r)
+        );
+        // The errors `cedem run` gives for the same file, word for word.
+        let run = cedem(&["run", p, "--out", &format!("{o}-never")]);
+        assert_eq!(run.status.code(), Some(2));
+        assert_eq!(stderr(&r), stderr(&run), "{what}");
+        assert!(!Path::new(&format!("{o}-never")).exists());
+        assert!(outputs() == before, "{what}: resume wrote something");
+    }
+    // A changed value that loads: refused, naming the key and both values.
+    let text = original.replacen("dt = 0.0001", "dt = 0.00005", 1);
+    assert_ne!(text, original);
+    std::fs::write(&path, &text).unwrap();
+    let before = outputs();
+    let r = cedem(&["resume", o]);
+    let err = stderr(&r);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("run.dt") && err.contains("0.00005") && err.contains("0.0001"),
+        "{err}"
+    );
+    assert!(err.contains(&format!("{p}:")), "{err}");
+    assert!(outputs() == before, "a refused resume wrote something");
+    // A comment and spacing change nothing: resumed.
+    std::fs::write(&path, format!("# edited by hand\n\n{original}")).unwrap();
+    let r = cedem(&["resume", o, "--quiet"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    // A missing file is written again from the checkpoint.
+    std::fs::remove_file(&path).unwrap();
+    let r = cedem(&["resume", o, "--quiet"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert!(stderr(&r).contains("written again"), "{}", stderr(&r));
+    assert_eq!(
+        cedem::config::load_file(&path, &[]).unwrap(),
+        cedem::config::load_str("x", &original, &[]).unwrap()
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// A trajectory cut to 60% of its size (a full disk, a copy in progress):
+/// `cedem analyze`, `render` and `convert` read the frames that are whole,
+/// say how many they skipped and why, and succeed.
+#[test]
+fn the_readers_take_the_whole_frames_of_a_cut_trajectory() {
+    let out = scratch("cut");
+    let o = out.to_str().unwrap();
+    let r = cedem(&[
+        "run",
+        "scenarios/filament-parallel.toml",
+        "--out",
+        o,
+        "--quiet",
+        "--set",
+        "run.duration=0.06",
+        "--set",
+        "run.output_interval=0.001",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let path = out.join("trajectory.gsd");
+    let all = gsd_read::open(&path).unwrap().whole_frames();
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = bytes.len() * 6 / 10;
+    std::fs::write(&path, &bytes[..cut]).unwrap();
+    // The frames whose every chunk lies before the cut.
+    let whole = {
+        let r = gsd_read::GsdReader::new(std::io::Cursor::new(bytes.clone())).unwrap();
+        (0..all)
+            .take_while(|&f| {
+                r.chunks(f)
+                    .iter()
+                    .all(|e| e.location + e.bytes() <= cut as u64)
+            })
+            .count() as u64
+    };
+    assert!(whole > 10 && whole < all, "{whole} of {all}");
+    let warning = format!("read {whole} frames, skipped ");
+    let a = cedem(&["analyze", o, "--out", &format!("{o}/analysis")]);
+    assert!(a.status.success(), "{}", stderr(&a));
+    assert!(stderr(&a).contains(&warning), "{}", stderr(&a));
+    let analysis: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("analysis/analysis.json")).unwrap())
+            .unwrap();
+    assert_eq!(analysis["frame"], whole - 1);
+    let r = cedem(&[
+        "render",
+        o,
+        "--frames",
+        "0,-1",
+        "--out",
+        &format!("{o}/render"),
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert!(stderr(&r).contains(&warning), "{}", stderr(&r));
+    assert!(
+        out.join(format!("render/frame-{:05}.png", whole - 1))
+            .exists()
+    );
+    let c = cedem(&[
+        "convert",
+        o,
+        "--csv",
+        "--vtk",
+        "--out",
+        &format!("{o}/converted"),
+    ]);
+    assert!(c.status.success(), "{}", stderr(&c));
+    assert!(stderr(&c).contains(&warning), "{}", stderr(&c));
+    let pvd = std::fs::read_to_string(out.join("converted/vtk/trajectory.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count() as u64, whole);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// A power cut after any file operation of a short run with checkpoints
+/// and a VTK series. The run's file operations are recorded
+/// (`cedem::output::oplog`); every prefix of them, and every prefix
+/// followed by half of the next write into a file written in place, is
+/// replayed into a fresh directory, and resuming it (`runner::resume`, what
+/// `cedem resume` runs) must finish the run with the bits of the run done
+/// in one go (checksum, tables, every trajectory frame and VTK file), or,
+/// where no checkpoint was written yet, refuse saying so. Of the states
+/// inside an atomic write, the one with the temporary file written but not
+/// renamed stands for the others (an empty or half-written temporary file
+/// is never read either).
+#[test]
+fn a_power_cut_after_any_file_operation_resumes_to_the_same_bits_or_is_refused() {
+    use cedem::output::oplog::{self, Op};
+    use cedem::runner::{ResumeError, RunOptions};
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    // In memory where the system has it: the states are made by replaying
+    // the operations, not by the disk, and the fsyncs of a hundred resumes
+    // cost seconds on a disk.
+    let shm = Path::new("/dev/shm");
+    let root = if shm.is_dir() && std::fs::metadata(shm).is_ok_and(|m| !m.permissions().readonly())
+    {
+        shm.join(format!("cedem-rel-{}-power", std::process::id()))
+    } else {
+        scratch("power")
+    };
+    let _ = std::fs::remove_dir_all(&root);
+    std::fs::create_dir_all(&root).unwrap();
+    let scenario = cedem::config::load_file(
+        &Path::new(ROOT).join("scenarios/mixture.toml"),
+        &[
+            "initial.count=4".into(),
+            "domain.size=[4.0,4.0]".into(),
+            "run.duration=0.02".into(),
+            "run.output_interval=0.004".into(),
+            "run.checkpoint_interval=0.008".into(),
+            "division.interval=0.004".into(),
+            "contact.friction=5".into(),
+        ],
+    )
+    .unwrap();
+    let reference = root.join("run");
+    let opts = |out: PathBuf| RunOptions {
+        out,
+        force: false,
+        threads: 1,
+        progress: false,
+        stop: std::sync::Arc::new(AtomicBool::new(false)),
+        vtk: true,
+    };
+    oplog::start(&root).unwrap();
+    let ran = cedem::runner::run(scenario, &opts(reference.clone()));
+    let ops = oplog::finish();
+    ran.unwrap();
+    let temporary = |op: &Op| match op {
+        Op::Create(p) | Op::Write { path: p, .. } => p.to_string_lossy().ends_with(".tmp"),
+        _ => false,
+    };
+    // The states a cut can leave: after k operations, or inside the next
+    // write (its first half written).
+    let mut states: Vec<(usize, bool)> = (0..=ops.len())
+        .filter(|&k| {
+            k == 0 || !temporary(&ops[k - 1]) || matches!(ops.get(k), Some(Op::Rename { .. }))
+        })
+        .map(|k| (k, false))
+        .collect();
+    for (k, op) in ops.iter().enumerate() {
+        if !temporary(op) && matches!(op, Op::Write { bytes, .. } if bytes.len() > 1) {
+            states.push((k, true));
+        }
+    }
+    states.sort();
+    let next = AtomicUsize::new(0);
+    let counts: Vec<(usize, usize, usize)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..2)
+            .map(|w| {
+                let (states, ops, next, root, reference) =
+                    (&states, &ops, &next, &root, &reference);
+                scope.spawn(move || {
+                    let (mut resumed, mut refused, mut tmp_left) = (0, 0, 0);
+                    let replay = root.join(format!("replay-{w}"));
+                    let dir = replay.join("run");
+                    while let Some(&(k, torn)) = states.get(next.fetch_add(1, Ordering::Relaxed)) {
+                        let _ = std::fs::remove_dir_all(&replay);
+                        std::fs::create_dir_all(&replay).unwrap();
+                        for op in &ops[..k] {
+                            op.apply(&replay).unwrap();
+                        }
+                        if torn && let Op::Write { path, at, bytes } = &ops[k] {
+                            let half = bytes[..bytes.len() / 2].to_vec();
+                            let half = Op::Write {
+                                path: path.clone(),
+                                at: *at,
+                                bytes: half,
+                            };
+                            half.apply(&replay).unwrap();
+                        }
+                        let state = format!(
+                            "after {k} of {} operations{} (next: {})",
+                            ops.len(),
+                            if torn { " and half of the next" } else { "" },
+                            ops.get(k).map_or("none".into(), Op::describe)
+                        );
+                        let has_tmp = |p: &Path| {
+                            std::fs::read_dir(p).is_ok_and(|mut r| {
+                                r.any(|e| {
+                                    e.unwrap().file_name().to_string_lossy().ends_with(".tmp")
+                                })
+                            })
+                        };
+                        tmp_left += usize::from(has_tmp(&dir) || has_tmp(&dir.join("vtk")));
+                        let had_checkpoint = dir.join(checkpoint::FILE_NAME).exists();
+                        match cedem::runner::resume(&opts(dir.clone())) {
+                            Ok(_) if had_checkpoint => {
+                                assert_same_run(reference, &dir);
+                                resumed += 1;
+                            }
+                            Err(ResumeError::Refused(e)) if !had_checkpoint => {
+                                assert!(
+                                    e.contains("holds no checkpoint")
+                                        || e.contains("is not a directory"),
+                                    "{state}: {e}"
+                                );
+                                refused += 1;
+                            }
+                            other => panic!(
+                                "{state}: {} checkpoint, resume gave {:?}",
+                                if had_checkpoint { "with a" } else { "without" },
+                                other.map(|r| r.outcome)
+                            ),
+                        }
+                    }
+                    (resumed, refused, tmp_left)
+                })
+            })
+            .collect();
+        workers.into_iter().map(|w| w.join().unwrap()).collect()
+    });
+    let (resumed, refused, tmp_left) = counts
+        .iter()
+        .fold((0, 0, 0), |a, c| (a.0 + c.0, a.1 + c.1, a.2 + c.2));
+    eprintln!(
+        "power cuts: {} operations, {} states ({resumed} resumed to the same bits, {refused} \
+         refused before the first checkpoint, {tmp_left} with a temporary file written but not \
+         renamed)",
+        ops.len(),
+        states.len()
+    );
+    assert_eq!(resumed + refused, states.len());
+    assert!(resumed > refused && refused > 0 && tmp_left > 0);
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+/// Every SIMD level this CPU has can be forced (`--simd`, `CEDEM_SIMD`):
+/// `cedem bench` then reports its force loop, and a run gives the same bits
+/// on each (checksum, tables, every trajectory frame). A level the CPU
+/// lacks is refused by `--simd` (status 2) and capped by `CEDEM_SIMD`.
+#[test]
+fn every_simd_level_can_be_forced_and_gives_the_same_bits() {
+    use cedem::simd::Simd;
+    let mut runs = Vec::new();
+    for (level, force_loop) in [
+        (Simd::Scalar, "bead by bead"),
+        (Simd::Avx2, "four lanes (AVX2)"),
+        (Simd::Avx512, "eight lanes (AVX-512)"),
+    ] {
+        let bench = ["bench", "--beads", "1500", "--steps", "4", "--threads", "1"];
+        if !level.on_this_cpu() {
+            let mut args = vec!["--simd", level.name()];
+            args.extend_from_slice(&bench);
+            let r = cedem(&args);
+            assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+            assert!(stderr(&r).contains(&format!("--simd {}", level.name())));
+            let r = Command::new(env!("CARGO_BIN_EXE_cedem"))
+                .args(bench)
+                .env("CEDEM_SIMD", level.name())
+                .output()
+                .unwrap();
+            assert!(r.status.success() && stderr(&r).contains("does not have"));
+            continue;
+        }
+        let r = Command::new(env!("CARGO_BIN_EXE_cedem"))
+            .args(bench)
+            .env("CEDEM_SIMD", level.name())
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "{}", stderr(&r));
+        let line: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+        let ran = line["force_loop"].as_str().unwrap();
+        assert!(ran.starts_with(force_loop), "{level:?}: {ran}");
+        let out = scratch(&format!("simd-{}", level.name()));
+        let o = out.to_str().unwrap().to_string();
+        let mut args = vec!["--simd", level.name()];
+        args.extend(run_args(
+            &o,
+            &["--set", "run.duration=0.05", "--threads", "2"],
+        ));
+        let r = cedem(&args);
+        assert!(r.status.success(), "{level:?}: {}", stderr(&r));
+        runs.push(out);
+    }
+    assert!(runs.len() >= 2, "this CPU has no SIMD level to compare");
+    for other in &runs[1..] {
+        assert_same_run(&runs[0], other);
+    }
+    for out in runs {
+        std::fs::remove_dir_all(out).unwrap();
     }
 }

@@ -143,11 +143,16 @@ class Run:
         times: simulated time of every frame [time], a float64 array.
         types: names of the cell types.
         box: the domain size ``[Lx, Ly]`` [length].
+        skipped: ``None``, or for a damaged trajectory (cut short by a full
+            disk or an unfinished copy, torn by a crash, bytes changed) a pair
+            ``(frames, reason)``: the frames after the ones read that were
+            skipped, and why. Opening such a run also gives a ``UserWarning``.
     """
 
     def __init__(self, dir):
         self.dir = os.fspath(dir)
         self._traj = Trajectory(self.dir)
+        self.skipped = self._traj.skipped()
         self.times = self._traj.times()
         self.types = self._traj.types()
         self.box = np.array(self._traj.box_size())
@@ -196,7 +201,9 @@ def load(dir):
     """Open the run that ``cedem run`` (or :func:`run`) wrote into ``dir``.
 
     Reads ``trajectory.gsd`` and ``scenario.toml`` with the engine's own
-    reader; needs nothing but numpy.
+    reader; needs nothing but numpy. A damaged trajectory gives its whole
+    frames, with a ``UserWarning`` that says how many were skipped and why
+    (also in :attr:`Run.skipped`).
 
     Raises:
         OSError: ``dir`` holds no readable run.

@@ -65,6 +65,9 @@ fn pool(threads: usize) -> PyResult<rayon::ThreadPool> {
 /// The compiled module.
 #[pymodule]
 fn _cedem(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // The lane loops checked against the bead-by-bead ones before anything
+    // uses them (`CEDEM_SIMD` forces a level).
+    cedem::selfcheck::resolve();
     m.add("__version__", cedem::VERSION)?;
     m.add("BlowUp", m.py().get_type::<BlowUp>())?;
     m.add_class::<simulation::PySimulation>()?;

@@ -115,15 +115,28 @@ pub struct Trajectory {
 
 #[pymethods]
 impl Trajectory {
-    /// Opens the run in directory ``dir``.
+    /// Opens the run in directory ``dir``. A damaged trajectory (cut short,
+    /// torn, bytes changed) gives the frames before the damage, with a
+    /// ``UserWarning`` saying how many frames were skipped and why.
     ///
     /// Raises:
     ///     OSError: ``dir`` holds no readable run.
     #[new]
-    fn new(dir: PathBuf) -> PyResult<Trajectory> {
-        RunData::open(&dir)
-            .map(|run| Trajectory { run })
-            .map_err(PyOSError::new_err)
+    fn new(py: Python<'_>, dir: PathBuf) -> PyResult<Trajectory> {
+        let run = RunData::open(&dir).map_err(PyOSError::new_err)?;
+        if let Some(w) = run.warning() {
+            let text = std::ffi::CString::new(w.replace('\0', " ")).expect("no NUL left");
+            let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+            // Level 3: the caller of `cedem.load`, through `Run.__init__`.
+            PyErr::warn(py, category.as_any(), &text, 3)?;
+        }
+        Ok(Trajectory { run })
+    }
+
+    /// For a damaged trajectory, ``(frames, reason)``: how many frames were
+    /// skipped after the ones read, and why; ``None`` for a whole one.
+    fn skipped(&self) -> Option<(u64, String)> {
+        self.run.skipped().map(|s| (s.frames, s.reason.clone()))
     }
 
     fn __len__(&self) -> usize {

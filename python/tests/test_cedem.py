@@ -373,6 +373,27 @@ def test_run_refuses_a_used_directory_unless_forced(tmp_path):
         cedem.load(tmp_path / "nothing")
 
 
+def test_load_reads_the_whole_frames_of_a_cut_trajectory(tmp_path):
+    out = tmp_path / "run"
+    cedem.run(MIXTURE, out, overrides={**SMALL, "run.output_interval": 0.002})
+    whole = cedem.load(out)
+    assert len(whole) == 26 and whole.skipped is None
+    path = out / "trajectory.gsd"
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) * 6 // 10])  # a full disk, a copy cut short
+    with pytest.warns(UserWarning, match=r"read \d+ frames, skipped"):
+        run = cedem.load(out)
+    assert 5 < len(run) < len(whole)
+    frames, reason = run.skipped
+    assert frames >= 1 and "cut short" in reason
+    # The frames read are those written.
+    last = run[-1]
+    same = whole[len(run) - 1]
+    assert last.step == same.step
+    assert np.array_equal(last.positions, same.positions)
+    assert np.array_equal(last.cells["area"], same.cells["area"])
+
+
 def test_same_bits_as_the_command_line(tmp_path):
     exe = os.environ.get("CEDEM_BIN")
     if not exe:

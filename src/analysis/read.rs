@@ -11,12 +11,15 @@
 
 use crate::config::{self, Scenario};
 use crate::model::Model;
+use crate::output::gsd_read::{GsdReader, Source, Value};
 use crate::output::record::FrameRecord;
 use crate::tissue::{Cell, Tissue};
 use glam::DVec2;
-use hoomd_gsd::file_layer::{GsdFile, Mode};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+
+/// The trajectory as the readers open it.
+pub type TrajectoryReader = GsdReader<Box<dyn Source>>;
 
 /// An open run directory: its scenario, model and trajectory.
 pub struct RunData {
@@ -27,7 +30,30 @@ pub struct RunData {
     /// The model resolved from it.
     pub model: Model,
     /// The trajectory, read-only.
-    gsd: GsdFile,
+    gsd: TrajectoryReader,
+    /// The frames read: the whole frames of the layout, from frame 0 on.
+    frames: usize,
+    /// What was skipped and why, when the trajectory is damaged.
+    skipped: Option<Skipped>,
+}
+
+/// The frames of a damaged trajectory that [`RunData::open`] does not read.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Skipped {
+    /// Frames the file's index names after the ones read (at least one).
+    pub frames: u64,
+    /// Whether there may be more: the index that counted them was lost.
+    pub at_least: bool,
+    /// Why, for people.
+    pub reason: String,
+}
+
+impl std::fmt::Display for Skipped {
+    /// `skipped M: reason`, or `skipped at least M: reason`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let at_least = if self.at_least { "at least " } else { "" };
+        write!(f, "skipped {at_least}{}: {}", self.frames, self.reason)
+    }
 }
 
 impl std::fmt::Debug for RunData {
@@ -52,8 +78,6 @@ pub struct FrameHeader {
     pub coverage: f64,
 }
 
-use crate::output::gsd::chain;
-
 /// Loads a resolved scenario file (as `cedem run` writes it).
 pub fn load_scenario(path: &Path) -> Result<Scenario, String> {
     config::load_file(path, &[]).map_err(|errors| {
@@ -62,15 +86,56 @@ pub fn load_scenario(path: &Path) -> Result<Scenario, String> {
     })
 }
 
+/// The frames of `gsd` that can be read (its whole frames:
+/// [`GsdReader::salvage`]), and why the rest are skipped.
+fn readable_frames<R: std::io::Read + std::io::Seek>(gsd: &GsdReader<R>) -> (u64, Option<Skipped>) {
+    let frames = gsd.whole_frames();
+    let listed = gsd.listed_frames().max(frames);
+    let skipped = gsd.damage().map(|reason| Skipped {
+        frames: (listed - frames).max(1),
+        at_least: gsd.may_hold_more() || listed <= frames,
+        reason: reason.to_string(),
+    });
+    (frames, skipped)
+}
+
 impl RunData {
     /// Opens the run in `dir` (needs `scenario.toml` and `trajectory.gsd`).
+    /// A damaged trajectory (cut short, torn, bytes changed) gives the
+    /// frames before the damage, with a warning that says how many frames
+    /// were skipped and why ([`RunData::skipped`]); one without a readable
+    /// frame is refused.
     pub fn open(dir: &Path) -> Result<RunData, String> {
         let scenario = load_scenario(&dir.join("scenario.toml"))?;
+        let path = dir.join("trajectory.gsd");
+        let file = std::fs::File::open(&path)
+            .map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+        Self::from_source(dir, scenario, std::io::BufReader::new(file))
+    }
+
+    /// [`RunData::open`] with the scenario given and the trajectory read
+    /// from `source` (a file, or bytes in memory) instead of `dir`'s files;
+    /// `dir` names the run in messages.
+    pub fn from_source(
+        dir: &Path,
+        scenario: Scenario,
+        source: impl Source + 'static,
+    ) -> Result<RunData, String> {
         let model = Model::from_scenario(&scenario);
         let path = dir.join("trajectory.gsd");
-        let gsd = GsdFile::open(&path, Mode::Read)
-            .map_err(|e| format!("cannot open {}: {}", path.display(), chain(&e)))?;
-        if gsd.n_frames() == 0 {
+        let source: Box<dyn Source> = Box::new(source);
+        let gsd = GsdReader::salvage(source)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let (frames, skipped) = readable_frames(&gsd);
+        if let Some(s) = &skipped {
+            if frames == 0 {
+                return Err(format!(
+                    "{} holds no frame that can be read ({s})",
+                    path.display()
+                ));
+            }
+            tracing::warn!("{}: read {frames} frames, {s}", path.display());
+        } else if frames == 0 {
             return Err(format!("{} holds no frame", path.display()));
         }
         Ok(RunData {
@@ -78,12 +143,32 @@ impl RunData {
             scenario,
             model,
             gsd,
+            frames: frames as usize,
+            skipped,
         })
     }
 
-    /// Number of frames in the trajectory.
+    /// Number of frames read (all of them, unless the trajectory is
+    /// damaged: [`RunData::skipped`]).
     pub fn n_frames(&self) -> usize {
-        self.gsd.n_frames() as usize
+        self.frames
+    }
+
+    /// The frames of a damaged trajectory that are not read, and why.
+    pub fn skipped(&self) -> Option<&Skipped> {
+        self.skipped.as_ref()
+    }
+
+    /// The warning [`RunData::open`] gives for a damaged trajectory:
+    /// `PATH: read N frames, skipped M: reason`.
+    pub fn warning(&self) -> Option<String> {
+        self.skipped.as_ref().map(|s| {
+            format!(
+                "{}: read {} frames, {s}",
+                self.gsd_path().display(),
+                self.frames
+            )
+        })
     }
 
     /// Path of the trajectory, `DIR/trajectory.gsd`.
@@ -91,13 +176,15 @@ impl RunData {
         self.dir.join("trajectory.gsd")
     }
 
-    /// The trajectory file, read-only.
-    pub fn gsd(&self) -> &GsdFile {
+    /// The trajectory file, read-only (frames past [`RunData::n_frames`]
+    /// are not whole).
+    pub fn gsd(&self) -> &TrajectoryReader {
         &self.gsd
     }
 
     /// Frame `frame` as stored: the values of every chunk.
     pub fn record(&self, frame: usize) -> Result<FrameRecord, String> {
+        self.readable(frame)?;
         FrameRecord::read(&self.gsd, frame as u64, &self.gsd_path())
     }
 
@@ -117,53 +204,54 @@ impl RunData {
         }
     }
 
-    fn err(&self, frame: usize, e: &dyn std::error::Error) -> String {
+    /// An error unless `frame` is one of the frames read.
+    fn readable(&self, frame: usize) -> Result<(), String> {
+        if frame < self.frames {
+            Ok(())
+        } else {
+            Err(format!(
+                "frame {frame} is not in {} (it has {} frames)",
+                self.dir.display(),
+                self.frames
+            ))
+        }
+    }
+
+    fn err(&self, frame: usize, e: &str) -> String {
         format!(
-            "cannot read frame {frame} of {}: {}",
-            self.dir.join("trajectory.gsd").display(),
-            chain(e)
+            "cannot read frame {frame} of {}: {e}",
+            self.gsd_path().display()
         )
     }
 
     /// The first value of chunk `name` (e.g. `log/time`) of frame `frame`.
-    pub fn scalar<T: hoomd_gsd::file_layer::Type>(
-        &self,
-        frame: usize,
-        name: &str,
-    ) -> Result<T, String> {
-        self.gsd
-            .iter_scalars::<T>(frame as u64, name)
-            .map_err(|e| self.err(frame, &e))?
-            .next()
+    pub fn scalar<T: Value>(&self, frame: usize, name: &str) -> Result<T, String> {
+        self.scalars::<T>(frame, name)?
+            .first()
+            .copied()
             .ok_or_else(|| format!("chunk {name} of frame {frame} is empty"))
     }
 
     /// The values of chunk `name` (e.g. `log/cells/area`) of frame `frame`,
     /// one per row; the chunks are listed in [`crate::output::gsd`].
-    pub fn scalars<T: hoomd_gsd::file_layer::Type>(
-        &self,
-        frame: usize,
-        name: &str,
-    ) -> Result<Vec<T>, String> {
-        Ok(self
-            .gsd
-            .iter_scalars::<T>(frame as u64, name)
-            .map_err(|e| self.err(frame, &e))?
-            .collect())
+    pub fn scalars<T: Value>(&self, frame: usize, name: &str) -> Result<Vec<T>, String> {
+        self.readable(frame)?;
+        self.gsd
+            .scalars::<T>(frame as u64, name)
+            .map_err(|e| self.err(frame, &e))
     }
 
     /// The rows of chunk `name` (e.g. `log/cells/centroid`) of frame
     /// `frame`, `M` values each.
-    pub fn arrays<T: hoomd_gsd::file_layer::Type, const M: usize>(
+    pub fn arrays<T: Value, const M: usize>(
         &self,
         frame: usize,
         name: &str,
     ) -> Result<Vec<[T; M]>, String> {
-        Ok(self
-            .gsd
-            .iter_arrays::<T, M>(frame as u64, name)
-            .map_err(|e| self.err(frame, &e))?
-            .collect())
+        self.readable(frame)?;
+        self.gsd
+            .arrays::<T, M>(frame as u64, name)
+            .map_err(|e| self.err(frame, &e))
     }
 
     /// Time, step, counts by type and coverage of a frame, without reading
@@ -239,43 +327,40 @@ impl RunData {
     /// Cell birth times are not in the trajectory: they are set to the
     /// frame's time (age 0).
     pub fn tissue(&self, frame: usize) -> Result<Tissue, String> {
-        let position: Vec<[f32; 3]> = self.arrays(frame, "particles/position")?;
-        let bonds: Vec<[u32; 2]> = self.arrays(frame, "bonds/group")?;
-        let bead_cell_id: Vec<u64> = self.scalars(frame, "log/particles/cell_id")?;
-        let velocity: Vec<[f64; 2]> = self.arrays(frame, "log/particles/velocity")?;
-        let contact: Vec<[f64; 2]> = self.arrays(frame, "log/particles/contact_force")?;
-        let ids: Vec<u64> = self.scalars(frame, "log/cells/id")?;
-        let type_id: Vec<u32> = self.scalars(frame, "log/cells/type_id")?;
-        let generation: Vec<u32> = self.scalars(frame, "log/cells/generation")?;
-        let parent: Vec<i64> = self.scalars(frame, "log/cells/parent")?;
-        let lineage: Vec<u64> = self.scalars(frame, "log/cells/lineage")?;
-        let time: f64 = self.scalar(frame, "log/time")?;
-        let step: u64 = self.scalar(frame, "configuration/step")?;
+        let rec = self.record(frame)?;
+        let c = &rec.cells;
+        let types = self.model.types.len();
+        if let Some(t) = c.type_id.iter().find(|&&t| t as usize >= types) {
+            return Err(self.err(
+                frame,
+                &format!("a cell of type id {t}, but the scenario has {types} cell types"),
+            ));
+        }
+        let time = rec.time;
         let raw = RawFrame {
-            position: position
+            position: rec
+                .position
                 .iter()
                 .map(|p| DVec2::new(f64::from(p[0]), f64::from(p[1])))
                 .collect(),
-            bonds,
-            bead_cell_id,
-            velocity: velocity.iter().map(|v| DVec2::from(*v)).collect(),
-            contact: contact.iter().map(|v| DVec2::from(*v)).collect(),
-            cells: (0..ids.len())
-                .map(|c| Cell {
-                    id: ids[c],
-                    type_id: type_id.get(c).copied().unwrap_or(0) as u16,
-                    generation: generation.get(c).copied().unwrap_or(0),
+            cells: (0..c.len())
+                .map(|k| Cell {
+                    id: c.id[k],
+                    type_id: u16::try_from(c.type_id[k]).unwrap_or(0),
+                    generation: c.generation[k],
                     birth_time: time,
-                    parent: parent
-                        .get(c)
-                        .and_then(|&p| if p < 0 { None } else { Some(p as u64) }),
-                    lineage: lineage.get(c).copied().unwrap_or(ids[c]),
+                    parent: u64::try_from(c.parent[k]).ok(),
+                    lineage: c.lineage[k],
                     can_divide: true,
                     collapsed_since: None,
                 })
                 .collect(),
+            velocity: rec.velocity.iter().map(|v| DVec2::from(*v)).collect(),
+            contact: rec.contact_force.iter().map(|v| DVec2::from(*v)).collect(),
+            bonds: rec.bonds,
+            bead_cell_id: rec.bead_cell_id,
             time,
-            step,
+            step: rec.step,
         };
         raw.into_tissue(&self.model)
             .map_err(|e| format!("frame {frame} of {}: {e}", self.dir.display()))

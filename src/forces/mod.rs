@@ -629,7 +629,7 @@ fn lane_chunk(
     // half list is set; the tissue's topology and the list are consistent;
     // chunks start at multiples of 8, so each call's first bead is a
     // multiple of its width.
-    match how {
+    let k = match how {
         ForceLoop::Bead => 0,
         ForceLoop::Four => unsafe {
             let v = kick.map(|(v, k)| (flat_mut(v), k));
@@ -651,7 +651,13 @@ fn lane_chunk(
             }
             k
         }
+    };
+    // The self-check's deliberate error in one lane (tests only).
+    #[cfg(test)]
+    if k > 0 {
+        crate::simd::tamper(crate::simd::Fault::Forces, &mut f_out[0].x);
     }
+    k
 }
 
 /// Beads per parallel work item (a multiple of 8, for the lane loops).

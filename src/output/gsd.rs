@@ -55,6 +55,7 @@
 
 use crate::measure::Frame;
 use crate::model::Model;
+use crate::output::oplog;
 use crate::output::record::{FrameRecord, NAME_BYTES};
 use crate::tissue::Tissue;
 use hoomd_gsd::file_layer::GsdFile;
@@ -131,6 +132,7 @@ impl Trajectory {
                 chain(&e)
             )
         })?;
+        oplog::mark();
         Ok(Trajectory {
             file,
             path: path.to_path_buf(),
@@ -142,14 +144,28 @@ impl Trajectory {
     /// Opens an existing trajectory written by [`create`](Self::create) to
     /// append frames after its last one (`cedem resume`, after the frames
     /// beyond the checkpoint were dropped).
+    ///
+    /// Resume opens only a file that [`crate::output::gsd_read`] found
+    /// whole and truncated; as a last resort, a panic of `hoomd-gsd` on an
+    /// index it does not accept is caught and reported as an error.
     pub fn open_append(path: &Path) -> Result<Trajectory, String> {
-        let file = GsdFile::open(path, hoomd_gsd::file_layer::Mode::Write).map_err(|e| {
-            format!(
-                "cannot open GSD trajectory {}: {}",
-                path.display(),
-                chain(&e)
-            )
-        })?;
+        let opened =
+            std::panic::catch_unwind(|| GsdFile::open(path, hoomd_gsd::file_layer::Mode::Write));
+        let file = match opened {
+            Ok(file) => file.map_err(|e| {
+                format!(
+                    "cannot open GSD trajectory {}: {}",
+                    path.display(),
+                    chain(&e)
+                )
+            })?,
+            Err(_) => {
+                return Err(format!(
+                    "cannot open GSD trajectory {}: hoomd-gsd rejects its index",
+                    path.display()
+                ));
+            }
+        };
         if file.schema() != SCHEMA.0 {
             return Err(format!(
                 "cannot append to GSD trajectory {}: schema `{}`, not `{}`",
@@ -172,7 +188,9 @@ impl Trajectory {
     /// error the trajectory must not be written, synced or dropped again
     /// (forget it): a retry could index data at the wrong place.
     pub fn sync(&mut self) -> Result<(), String> {
-        self.file.sync_all().map_err(|e| {
+        let synced = self.file.sync_all();
+        oplog::mark();
+        synced.map_err(|e| {
             format!(
                 "cannot write GSD trajectory {}: {}",
                 self.path.display(),
@@ -279,11 +297,15 @@ impl Trajectory {
             .map_err(|e| err(&e))?;
         f.write_scalars("log/coverage", [rec.coverage])
             .map_err(|e| err(&e))?;
-        f.end_frame().map_err(|e| err(&e))?;
+        let ended = f.end_frame();
+        oplog::mark();
+        ended.map_err(|e| err(&e))?;
         self.frames += 1;
 
         if self.last_sync.elapsed() >= SYNC_INTERVAL {
-            self.file.sync_all().map_err(|e| err(&e))?;
+            let synced = self.file.sync_all();
+            oplog::mark();
+            synced.map_err(|e| err(&e))?;
             self.last_sync = Instant::now();
         }
         Ok(())
@@ -292,7 +314,9 @@ impl Trajectory {
     /// Writes every buffered frame and the index to the file, syncs it to
     /// disk and closes it.
     pub fn close(mut self) -> Result<(), String> {
-        self.file.sync_all().map_err(|e| {
+        let synced = self.file.sync_all();
+        oplog::mark();
+        synced.map_err(|e| {
             format!(
                 "cannot write GSD trajectory {}: {}",
                 self.path.display(),
@@ -529,6 +553,28 @@ mod tests {
             ("log/time", F64, 1, 1),
             ("log/coverage", F64, 1, 1),
         ]
+    }
+
+    /// The layout the readers check ([`crate::output::gsd_read::LAYOUT`]) is
+    /// the one written, chunk for chunk in the order of writing.
+    #[test]
+    fn the_readers_layout_is_the_written_one() {
+        use crate::output::gsd_read::{LAYOUT, Rows, type_name};
+        let written = layout(22, 2);
+        assert_eq!(LAYOUT.len(), written.len());
+        for ((name, ty, rows, columns), (w_name, w_ty, w_rows, w_columns)) in
+            LAYOUT.iter().zip(&written)
+        {
+            assert_eq!(name, w_name);
+            assert_eq!(type_name(*ty), format!("{w_ty:?}").to_lowercase(), "{name}");
+            assert_eq!(columns, w_columns, "{name}");
+            let rows = match rows {
+                Rows::Fixed(n) => *n,
+                Rows::Types | Rows::Cells => 2,
+                Rows::Beads => 22,
+            };
+            assert_eq!(rows, *w_rows, "{name}");
+        }
     }
 
     /// Every chunk of the documented layout, with its type and shape.

@@ -4,7 +4,9 @@
 //! layouts are described for users in `docs/formats.md`.
 
 pub mod gsd;
+pub mod gsd_read;
 pub mod movie;
+pub mod oplog;
 pub mod plot;
 pub mod record;
 pub mod render;

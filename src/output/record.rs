@@ -11,10 +11,10 @@
 
 use crate::measure::Frame;
 use crate::model::Model;
-use crate::output::gsd::chain;
+use crate::output::gsd_read::{GsdReader, Value};
 use crate::tissue::Tissue;
 use glam::DVec2;
-use hoomd_gsd::file_layer::GsdFile;
+use std::io::{Read, Seek};
 use std::path::Path;
 
 /// Bytes per type name in `particles/types` and `bonds/types` (including
@@ -189,19 +189,27 @@ impl FrameRecord {
     }
 
     /// Reads frame `frame` of the GSD file `gsd` (at `path`, for messages).
-    pub fn read(gsd: &GsdFile, frame: u64, path: &Path) -> Result<FrameRecord, String> {
+    pub fn read<R: Read + Seek>(
+        gsd: &GsdReader<R>,
+        frame: u64,
+        path: &Path,
+    ) -> Result<FrameRecord, String> {
         Self::read_parts(gsd, frame, path, true)
     }
 
     /// Reads frame `frame` without its per-bead chunks (the bead arrays are
     /// left empty): what the cell table needs, without reading the bulk of
     /// the file.
-    pub fn read_cells(gsd: &GsdFile, frame: u64, path: &Path) -> Result<FrameRecord, String> {
+    pub fn read_cells<R: Read + Seek>(
+        gsd: &GsdReader<R>,
+        frame: u64,
+        path: &Path,
+    ) -> Result<FrameRecord, String> {
         Self::read_parts(gsd, frame, path, false)
     }
 
-    fn read_parts(
-        gsd: &GsdFile,
+    fn read_parts<R: Read + Seek>(
+        gsd: &GsdReader<R>,
         frame: u64,
         path: &Path,
         beads: bool,
@@ -246,7 +254,11 @@ impl FrameRecord {
     }
 
     /// Reads only `log/time` of frame `frame`.
-    pub fn read_time(gsd: &GsdFile, frame: u64, path: &Path) -> Result<f64, String> {
+    pub fn read_time<R: Read + Seek>(
+        gsd: &GsdReader<R>,
+        frame: u64,
+        path: &Path,
+    ) -> Result<f64, String> {
         Reader { gsd, frame, path }.scalar("log/time")
     }
 
@@ -265,6 +277,15 @@ impl FrameRecord {
             if len != n {
                 return Err(format!("{name} has {len} entries for {n} beads"));
             }
+        }
+        if let Some(b) = self
+            .position
+            .iter()
+            .position(|p| !p.iter().all(|x| x.is_finite()))
+        {
+            return Err(format!(
+                "particles/position holds a value that is not a finite number (bead {b})"
+            ));
         }
         let c = &self.cells;
         let nc = c.id.len();
@@ -371,13 +392,13 @@ pub fn ring_order(
 }
 
 /// Reads the chunks of one frame, with messages naming file, frame and chunk.
-struct Reader<'a> {
-    gsd: &'a GsdFile,
+struct Reader<'a, R> {
+    gsd: &'a GsdReader<R>,
     frame: u64,
     path: &'a Path,
 }
 
-impl Reader<'_> {
+impl<R: Read + Seek> Reader<'_, R> {
     fn bad(&self, name: &str, what: &str) -> String {
         format!(
             "cannot read chunk {name} of frame {} of {}: {what}",
@@ -386,31 +407,23 @@ impl Reader<'_> {
         )
     }
 
-    fn scalars<T: hoomd_gsd::file_layer::Type>(&self, name: &str) -> Result<Vec<T>, String> {
-        Ok(self
-            .gsd
-            .iter_scalars::<T>(self.frame, name)
-            .map_err(|e| self.bad(name, &chain(&e)))?
-            .collect())
+    fn scalars<T: Value>(&self, name: &str) -> Result<Vec<T>, String> {
+        self.gsd
+            .scalars::<T>(self.frame, name)
+            .map_err(|e| self.bad(name, &e))
     }
 
-    fn scalar<T: hoomd_gsd::file_layer::Type>(&self, name: &str) -> Result<T, String> {
-        self.gsd
-            .iter_scalars::<T>(self.frame, name)
-            .map_err(|e| self.bad(name, &chain(&e)))?
-            .next()
+    fn scalar<T: Value>(&self, name: &str) -> Result<T, String> {
+        self.scalars::<T>(name)?
+            .first()
+            .copied()
             .ok_or_else(|| self.bad(name, "empty"))
     }
 
-    fn arrays<T: hoomd_gsd::file_layer::Type, const M: usize>(
-        &self,
-        name: &str,
-    ) -> Result<Vec<[T; M]>, String> {
-        Ok(self
-            .gsd
-            .iter_arrays::<T, M>(self.frame, name)
-            .map_err(|e| self.bad(name, &chain(&e)))?
-            .collect())
+    fn arrays<T: Value, const M: usize>(&self, name: &str) -> Result<Vec<[T; M]>, String> {
+        self.gsd
+            .arrays::<T, M>(self.frame, name)
+            .map_err(|e| self.bad(name, &e))
     }
 
     fn names(&self, name: &str) -> Result<Vec<String>, String> {
@@ -431,7 +444,6 @@ mod tests {
     use crate::config::Scenario;
     use crate::geometry::regular_polygon;
     use crate::output::gsd::Trajectory;
-    use hoomd_gsd::file_layer::Mode;
 
     /// Three cells, the last a daughter of the first; one straddles x = Lx.
     fn tissue() -> Tissue {
@@ -470,7 +482,7 @@ mod tests {
         let mut traj = Trajectory::create(&path, &model).unwrap();
         traj.append_record(&rec).unwrap();
         traj.close().unwrap();
-        let gsd = GsdFile::open(&path, Mode::Read).unwrap();
+        let gsd = crate::output::gsd_read::open(&path).unwrap();
         let back = FrameRecord::read(&gsd, 0, &path).unwrap();
         assert_eq!(back, rec);
         assert_eq!(FrameRecord::read_time(&gsd, 0, &path).unwrap(), 0.75);

@@ -12,8 +12,7 @@ use crate::config::DomainKind;
 use crate::model::Model;
 use crate::tissue::Tissue;
 use glam::DVec2;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
 /// Largest picture side in pixels.
@@ -176,34 +175,7 @@ pub fn render_png(
     let bytes = render_pixmap(tissue, model, opts)
         .encode_png()
         .map_err(|e| format!("cannot encode PNG {}: {e}", path.display()))?;
-    write_atomic(path, &bytes).map_err(|e| format!("cannot write PNG {}: {e}", path.display()))
-}
-
-/// Writes `bytes` to `path` through a synced temporary file and a rename.
-fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    let written = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if written.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-        return written;
-    }
-    // Make the rename itself durable where the platform allows it.
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    if let Ok(d) = std::fs::File::open(dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
+    crate::output::tables::write_atomic(path, &bytes)
 }
 
 #[cfg(test)]

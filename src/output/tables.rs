@@ -5,14 +5,15 @@
 use crate::config::Scenario;
 use crate::measure::Frame;
 use crate::model::Model;
+use crate::output::gsd_read::GsdReader;
+use crate::output::oplog;
 use crate::output::record::FrameRecord;
-use hoomd_gsd::file_layer::GsdFile;
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same
-/// directory, fsync, then rename, so a reader never sees half a file.
+/// Writes `bytes` to `path` atomically and durably ([`write_atomic_with`]):
+/// a reader never sees half a file, a crash never leaves one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
     write_atomic_with(path, |w| w.write_all(bytes))
 }
@@ -163,9 +164,9 @@ impl CellFrames {
     /// Rewrites the table at `path` atomically from the first `keep` frames
     /// of the trajectory `gsd` (at `gsd_path`), then opens it to append the
     /// frames after them.
-    pub fn rebuild(
+    pub fn rebuild<R: std::io::Read + std::io::Seek>(
         path: &Path,
-        gsd: &GsdFile,
+        gsd: &GsdReader<R>,
         gsd_path: &Path,
         keep: u64,
     ) -> Result<CellFrames, String> {
@@ -194,9 +195,12 @@ impl CellFrames {
 
     /// Appends the rows of GSD frame `k`.
     pub fn append(&mut self, k: u64, rec: &FrameRecord) -> Result<(), String> {
-        self.file
+        let written = self
+            .file
             .write_all(cell_frames_rows(k, rec).as_bytes())
-            .map_err(|e| format!("cannot write {}: {e}", self.path.display()))
+            .map_err(|e| format!("cannot write {}: {e}", self.path.display()));
+        oplog::mark();
+        written
     }
 
     /// Syncs the rows written so far to disk.
@@ -207,18 +211,23 @@ impl CellFrames {
     }
 }
 
-/// Writes a file atomically through a buffered writer: `fill` writes the
-/// contents into a temporary file in the same directory, which is synced
-/// and renamed onto `path`. For files too large to build in memory first.
+/// Writes a file atomically and durably through a buffered writer: `fill`
+/// writes the contents into a temporary file beside `path` (its name with
+/// `.tmp` appended), which is synced and renamed onto `path`, and then the
+/// directory is synced, so that a crash leaves either the old file or the
+/// new one, never half of one. For files too large to build in memory
+/// first. On failure the temporary file is removed and `path` left as it
+/// was.
 pub fn write_atomic_with(
     path: &Path,
     fill: impl FnOnce(&mut std::io::BufWriter<&std::fs::File>) -> std::io::Result<()>,
 ) -> Result<(), String> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    let fail = |what: &str, e: std::io::Error| format!("cannot {what} {}: {e}", path.display());
+    let tmp = tmp_path(path);
+    let fail = |what: &str, e: std::io::Error| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("cannot {what} {}: {e}", path.display())
+    };
+    oplog::mark();
     let f = std::fs::File::create(&tmp).map_err(|e| fail("create", e))?;
     {
         let mut w = std::io::BufWriter::new(&f);
@@ -227,7 +236,31 @@ pub fn write_atomic_with(
     }
     f.sync_all().map_err(|e| fail("sync", e))?;
     drop(f);
-    std::fs::rename(&tmp, path).map_err(|e| fail("rename onto", e))
+    oplog::mark();
+    std::fs::rename(&tmp, path).map_err(|e| fail("rename onto", e))?;
+    sync_dir(path);
+    oplog::mark();
+    Ok(())
+}
+
+/// `path` with `.tmp` appended to its name: the temporary file of an
+/// atomic write.
+pub fn tmp_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".tmp");
+    path.with_file_name(name)
+}
+
+/// Syncs the directory holding `path`, so that a rename into it is durable
+/// (best effort: not every platform can open a directory).
+fn sync_dir(path: &Path) {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
 }
 
 #[cfg(test)]
@@ -317,7 +350,7 @@ mod tests {
         );
         // A crash left half a row of a frame after the checkpoint's two.
         std::fs::write(&csv, format!("{full}3,3,30,0,sti")).unwrap();
-        let gsd = GsdFile::open(&gsd_path, hoomd_gsd::file_layer::Mode::Read).unwrap();
+        let gsd = crate::output::gsd_read::open(&gsd_path).unwrap();
         let mut table = CellFrames::rebuild(&csv, &gsd, &gsd_path, 2).unwrap();
         let two: String = full.lines().take(3).map(|l| format!("{l}\n")).collect();
         assert_eq!(std::fs::read_to_string(&csv).unwrap(), two);

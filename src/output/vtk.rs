@@ -38,10 +38,10 @@
 //! so an interrupted run leaves a series that opens.
 
 use crate::model::Domain;
+use crate::output::gsd_read::GsdReader;
 use crate::output::record::FrameRecord;
 use crate::output::tables::write_atomic;
 use glam::DVec2;
-use hoomd_gsd::file_layer::GsdFile;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use vtkio::model::{
@@ -233,9 +233,9 @@ impl Series {
     /// frames among the first `keep` whose file is missing are written from
     /// the trajectory, and the `.pvd` is rewritten with the trajectory's
     /// times.
-    pub fn resume(
+    pub fn resume<R: std::io::Read + std::io::Seek>(
         dir: &Path,
-        gsd: &GsdFile,
+        gsd: &GsdReader<R>,
         gsd_path: &Path,
         keep: u64,
         domain: &Domain,
@@ -543,7 +543,7 @@ mod tests {
         std::fs::remove_file(vdir.join(frame_name(1))).unwrap();
         let leftover = vdir.join(format!("{}.tmp", frame_name(3)));
         std::fs::write(&leftover, "half").unwrap();
-        let gsd = GsdFile::open(&gsd_path, hoomd_gsd::file_layer::Mode::Read).unwrap();
+        let gsd = crate::output::gsd_read::open(&gsd_path).unwrap();
         let s = Series::resume(&vdir, &gsd, &gsd_path, 2, &model.domain).unwrap();
         assert_eq!(s.frames(), 2);
         assert_eq!(std::fs::read(vdir.join(frame_name(1))).unwrap(), written[1]);
