@@ -566,7 +566,7 @@ fn read_run(
         if same {
             let chunks = run.gsd().frame(k as u64).unwrap();
             assert!(
-                chunks == clean[k],
+                clean.get(k) == Some(&chunks),
                 "frame {k} read differs from the one written"
             );
             rec.unwrap();

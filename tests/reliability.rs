@@ -932,19 +932,14 @@ fn a_hand_edited_scenario_in_a_run_directory_is_refused_like_cedem_run_or_resume
         f.retain(|(name, _)| name != cedem::lock::FILE_NAME);
         f
     };
-    let edits: [(&str, Box<dyn Fn(&str) -> String>); 3] = [
-        ("syntax", Box::new(|t| t.replacen("[run]", "[run", 1))),
-        (
-            "unknown key",
-            Box::new(|t| t.replacen("[run]", "[run]\nseeed = 4", 1)),
-        ),
-        (
-            "out of range",
-            Box::new(|t| t.replacen("dt = 0.0001", "dt = -0.0001", 1)),
-        ),
+    // What each edit replaces, and with what.
+    let edits = [
+        ("syntax", "[run]", "[run"),
+        ("unknown key", "[run]", "[run]\nseeed = 4"),
+        ("out of range", "dt = 0.0001", "dt = -0.0001"),
     ];
-    for (what, edit) in &edits {
-        let text = edit(&original);
+    for (what, from, to) in edits {
+        let text = original.replacen(from, to, 1);
         assert_ne!(text, original, "{what}");
         std::fs::write(&path, &text).unwrap();
         let before = outputs();

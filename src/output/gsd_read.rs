@@ -210,7 +210,8 @@ pub const LAYOUT: [(&str, u8, Rows, u32); 27] = [
 /// consistent shapes: the reason if not.
 fn check_layout(chunk: impl Fn(&str) -> Option<(u8, u64, u32)>) -> Result<(), String> {
     // The first chunk of one row per bead and of one per cell, and its rows.
-    let (mut beads, mut cells): (Option<(&str, u64)>, Option<(&str, u64)>) = (None, None);
+    let mut beads: Option<(&str, u64)> = None;
+    let mut cells: Option<(&str, u64)> = None;
     for (name, ty, rows, columns) in LAYOUT {
         let (t, r, c) = chunk(name).ok_or_else(|| format!("it has no chunk {name}"))?;
         if t != ty || c != columns {
