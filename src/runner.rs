@@ -40,6 +40,21 @@ pub struct RunOptions {
     pub vtk: bool,
 }
 
+impl RunOptions {
+    /// A run into `out` as a library call makes it: no overwriting, every
+    /// core, no progress bar, no stop, no VTK.
+    pub fn new(out: PathBuf) -> RunOptions {
+        RunOptions {
+            out,
+            force: false,
+            threads: 0,
+            progress: false,
+            stop: Arc::default(),
+            vtk: false,
+        }
+    }
+}
+
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {

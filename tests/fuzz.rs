@@ -533,12 +533,8 @@ fn write_run_files() -> (Scenario, Vec<u8>) {
     )
     .unwrap();
     let opts = cedem::runner::RunOptions {
-        out: dir.clone(),
-        force: false,
         threads: 1,
-        progress: false,
-        stop: Default::default(),
-        vtk: false,
+        ..cedem::runner::RunOptions::new(dir.clone())
     };
     cedem::runner::run(s, &opts).unwrap();
     let scenario = cedem::analysis::read::load_scenario(&dir.join("scenario.toml")).unwrap();

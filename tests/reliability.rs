@@ -1,8 +1,11 @@
 //! Reliability (docs/reliability.md): checkpoints that resume bit for bit,
-//! `kill -9` / SIGINT / SIGTERM / a full disk survived, an existing run never
-//! overwritten silently, blow-ups that save the last good state, refused
-//! checkpoints, every bad input of `tests/bad/` refused, and identical bits
-//! at 1, 2 and 4 threads.
+//! `kill -9` / SIGINT / SIGTERM / a full disk / a power cut after any file
+//! operation survived, an existing run never overwritten silently, one
+//! process per run directory, a hand-edited scenario refused on resume,
+//! the readers taking the whole frames of a cut trajectory, blow-ups that
+//! save the last good state, refused checkpoints, every bad input of
+//! `tests/bad/` refused, identical bits at 1, 2 and 4 threads and on every
+//! SIMD level.
 
 use cedem::checkpoint::{self, Schedule, Status};
 use cedem::config::{DomainKind, Scenario};
@@ -64,6 +67,23 @@ const SMALL: [&str; 16] = [
     "--set",
     "mechanics.noise_temperature=0.0001",
 ];
+
+/// `cedem run` of the one-cell filament scenario into `out`, with
+/// `--set` of each of `sets`; asserts that it succeeds.
+fn run_filament(out: &str, sets: &[&str]) {
+    let mut args = vec![
+        "run",
+        "scenarios/filament-parallel.toml",
+        "--out",
+        out,
+        "--quiet",
+    ];
+    for s in sets {
+        args.extend_from_slice(&["--set", s]);
+    }
+    let r = cedem(&args);
+    assert!(r.status.success(), "{}", stderr(&r));
+}
 
 fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     let mut v = vec!["run", "scenarios/mixture.toml", "--out", out, "--quiet"];
@@ -531,17 +551,7 @@ fn a_blow_up_names_dt_and_a_stiffness_and_saves_the_last_good_state() {
 fn truncated_corrupted_and_other_version_checkpoints_are_refused() {
     let out = scratch("refuse");
     let o = out.to_str().unwrap();
-    let r = cedem(&[
-        "run",
-        "scenarios/filament-parallel.toml",
-        "--out",
-        o,
-        "--set",
-        "run.duration=0.01",
-        "--set",
-        "run.output_interval=0.002",
-    ]);
-    assert!(r.status.success(), "{}", stderr(&r));
+    run_filament(o, &["run.duration=0.01", "run.output_interval=0.002"]);
     let path = out.join(checkpoint::FILE_NAME);
     let good = std::fs::read(&path).unwrap();
     let outputs = |d: &Path| {
@@ -603,17 +613,7 @@ fn truncated_corrupted_and_other_version_checkpoints_are_refused() {
 fn a_torn_trajectory_index_keeps_its_whole_frames() {
     let out = scratch("torn");
     let o = out.to_str().unwrap();
-    let r = cedem(&[
-        "run",
-        "scenarios/filament-parallel.toml",
-        "--out",
-        o,
-        "--set",
-        "run.duration=0.01",
-        "--set",
-        "run.output_interval=0.002",
-    ]);
-    assert!(r.status.success(), "{}", stderr(&r));
+    run_filament(o, &["run.duration=0.01", "run.output_interval=0.002"]);
     let path = out.join("trajectory.gsd");
     let whole = gsd_read::open(&path).unwrap().whole_frames();
     assert_eq!(whole, 6);
@@ -911,18 +911,7 @@ fn a_run_directory_is_held_by_one_process_and_released_when_it_dies() {
 fn a_hand_edited_scenario_in_a_run_directory_is_refused_like_cedem_run_or_resumed() {
     let out = scratch("edited");
     let o = out.to_str().unwrap();
-    let r = cedem(&[
-        "run",
-        "scenarios/filament-parallel.toml",
-        "--out",
-        o,
-        "--quiet",
-        "--set",
-        "run.duration=0.01",
-        "--set",
-        "run.checkpoint_interval=0.004",
-    ]);
-    assert!(r.status.success(), "{}", stderr(&r));
+    run_filament(o, &["run.duration=0.01", "run.checkpoint_interval=0.004"]);
     let path = out.join("scenario.toml");
     let original = std::fs::read_to_string(&path).unwrap();
     let p = path.to_str().unwrap();
@@ -994,18 +983,7 @@ fn a_hand_edited_scenario_in_a_run_directory_is_refused_like_cedem_run_or_resume
 fn the_readers_take_the_whole_frames_of_a_cut_trajectory() {
     let out = scratch("cut");
     let o = out.to_str().unwrap();
-    let r = cedem(&[
-        "run",
-        "scenarios/filament-parallel.toml",
-        "--out",
-        o,
-        "--quiet",
-        "--set",
-        "run.duration=0.06",
-        "--set",
-        "run.output_interval=0.001",
-    ]);
-    assert!(r.status.success(), "{}", stderr(&r));
+    run_filament(o, &["run.duration=0.06", "run.output_interval=0.001"]);
     let path = out.join("trajectory.gsd");
     let all = gsd_read::open(&path).unwrap().whole_frames();
     let bytes = std::fs::read(&path).unwrap();
@@ -1075,7 +1053,7 @@ fn the_readers_take_the_whole_frames_of_a_cut_trajectory() {
 fn a_power_cut_after_any_file_operation_resumes_to_the_same_bits_or_is_refused() {
     use cedem::output::oplog::{self, Op};
     use cedem::runner::{ResumeError, RunOptions};
-    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use std::sync::atomic::{AtomicUsize, Ordering};
     // In memory where the system has it: the states are made by replaying
     // the operations, not by the disk, and the fsyncs of a hundred resumes
     // cost seconds on a disk.
@@ -1103,12 +1081,9 @@ fn a_power_cut_after_any_file_operation_resumes_to_the_same_bits_or_is_refused()
     .unwrap();
     let reference = root.join("run");
     let opts = |out: PathBuf| RunOptions {
-        out,
-        force: false,
         threads: 1,
-        progress: false,
-        stop: std::sync::Arc::new(AtomicBool::new(false)),
         vtk: true,
+        ..RunOptions::new(out)
     };
     oplog::start(&root).unwrap();
     let ran = cedem::runner::run(scenario, &opts(reference.clone()));
@@ -1202,11 +1177,12 @@ fn a_power_cut_after_any_file_operation_resumes_to_the_same_bits_or_is_refused()
         .iter()
         .fold((0, 0, 0), |a, c| (a.0 + c.0, a.1 + c.1, a.2 + c.2));
     eprintln!(
-        "power cuts: {} operations, {} states ({resumed} resumed to the same bits, {refused} \
-         refused before the first checkpoint, {tmp_left} with a temporary file written but not \
-         renamed)",
+        "power cuts: {} operations, {} states ({} inside a write; {resumed} resumed to the same \
+         bits, {refused} refused before the first checkpoint, {tmp_left} with a temporary file \
+         written but not renamed)",
         ops.len(),
-        states.len()
+        states.len(),
+        states.iter().filter(|s| s.1).count()
     );
     assert_eq!(resumed + refused, states.len());
     assert!(resumed > refused && refused > 0 && tmp_left > 0);
