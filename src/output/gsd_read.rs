@@ -342,8 +342,26 @@ impl<R: Read + Seek> GsdReader<R> {
         }
         let names = Self::names(&mut src, h.names_at, h.names_n)?;
         let index_inside = h.index_n > 0 && within(h.index_at, h.index_n, ENTRY);
-        let (scan, index_at, damage) = if index_inside {
-            let scan = scan(&mut src, len, &names, h.index_at, h.index_n, true)?;
+        let own = if index_inside {
+            Some(scan(&mut src, len, &names, h.index_at, h.index_n, true)?)
+        } else {
+            None
+        };
+        // Where the header's index lists nothing (a damaged header), an
+        // older copy may.
+        let older = if salvage && own.as_ref().is_some_and(|s| s.entries.is_empty()) {
+            older_copy(&mut src, len, &names)?.filter(|(s, _)| !s.entries.is_empty())
+        } else {
+            None
+        };
+        let (scan, index_at, damage) = if let Some((scan, at)) = older {
+            let why = format!(
+                "the header points to an index at byte {} that lists no frame; an older copy \
+                 of the index was read",
+                h.index_at
+            );
+            (scan, at, Some(why))
+        } else if let Some(scan) = own {
             (scan, h.index_at, None)
         } else if salvage {
             let (scan, at) = older_copy(&mut src, len, &names)?.ok_or_else(|| {
