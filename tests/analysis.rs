@@ -57,7 +57,8 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 /// A 3 × 3 block of unit squares 0.1 apart: corners touch diagonally
-/// (0.1·√2 < r_c = 0.15), so the centre has 8 neighbours, edges 5, corners 3.
+/// (0.1·√2 < r_c = 0.15), so the centre has 8 contacts, edges 5, corners 3;
+/// it shares a side with 4, 3 and 2 (the diagonals meet at a corner).
 #[test]
 fn areas_and_neighbour_numbers_of_a_grid() {
     let m = model(DomainKind::Periodic, [10.0, 10.0]);
@@ -72,9 +73,11 @@ fn areas_and_neighbour_numbers_of_a_grid() {
     for c in &f.cells {
         assert!((c.area - 1.0).abs() < 1e-12);
     }
-    let n: Vec<u32> = f.cells.iter().map(|c| c.neighbours).collect();
+    let n: Vec<u32> = f.cells.iter().map(|c| c.contacts).collect();
     assert_eq!(n, [3, 5, 3, 5, 8, 5, 3, 5, 3]);
     assert_eq!(dist::polygon_distribution(&n), [0, 0, 0, 4, 0, 4, 0, 0, 1]);
+    let sides: Vec<u32> = f.cells.iter().map(|c| c.neighbours).collect();
+    assert_eq!(sides, [2, 3, 2, 3, 4, 3, 2, 3, 2]);
     // The contact graph has the same degrees and is one component.
     let g = cedem::analysis::contacts::ContactGraph::of(&f);
     assert_eq!(g.adj[4].len(), 8);

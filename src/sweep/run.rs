@@ -196,6 +196,11 @@ fn resume_or_start(scenario: &Scenario, opts: &RunOptions) -> Result<Outcome, St
             tracing::warn!("{}: {why}; starting the run again", opts.out.display());
             start(scenario, opts)
         }
+        Err(ResumeError::Scenario(errors)) => Err(errors
+            .iter()
+            .map(|e| e.to_string())
+            .collect::<Vec<_>>()
+            .join("; ")),
         Err(ResumeError::Failed(e)) => Err(e),
     }
 }
