@@ -746,6 +746,8 @@ fn figures_smoke() {
         (5, "ab"),
         (6, "abcdefgh"),
         (7, "ab"),
+        (8, "abcde"),
+        (9, "ab"),
     ] {
         for l in letters.chars() {
             names.push(format!("fig{n}{l}"));
@@ -777,6 +779,10 @@ fn figures_smoke() {
         .lines()
         .filter(|l| l.starts_with("| `runs/") && l.contains("| yes |"))
         .count();
-    assert_eq!(reused, 9, "{again}");
+    assert_eq!(reused, 10, "{again}");
+    assert!(again.contains("## Topology of the proliferating monolayer"));
+    assert!(again.contains("## Phase diagram of vein formation"));
+    let grid = std::fs::read_to_string(dir.join("fig9.csv")).unwrap();
+    assert_eq!(grid.lines().count(), 1 + 4 * 3, "{grid}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -433,7 +433,12 @@ pub fn analyze(dir: &Path, out: &Path, opts: &AnalyzeOptions) -> Result<serde_js
     )?;
     let polygons =
         dist::polygon_distribution(&frame.cells.iter().map(|c| c.neighbours).collect::<Vec<_>>());
-    let topology = super::epithelia::write_frame(out, "", &when, frame)?;
+    let stems = super::epithelia::Stems {
+        polygons: &out.join("polygons"),
+        lewis: &out.join("lewis"),
+        aboav: &out.join("aboav"),
+    };
+    let topology = super::epithelia::summary(&super::epithelia::write_frame(&stems, &when, frame)?);
     let exchanges = super::epithelia::write_exchanges(&out.join("exchanges"), &run)?;
 
     // Growth.

@@ -18,19 +18,25 @@ const RUN: [u8; 3] = [31, 95, 214];
 /// Epithelia's (and fits') colour.
 const REFERENCE: [u8; 3] = [60, 60, 60];
 
-/// Writes `STEM_polygons`, `STEM_lewis` and `STEM_aboav` (PNG, SVG, CSV) for
-/// `frame` (described by `when`); returns their numbers as JSON.
-pub fn write_frame(
-    out: &Path,
-    stem: &str,
-    when: &str,
-    frame: &Frame,
-) -> Result<serde_json::Value, String> {
+/// Where [`write_frame`] writes: the polygon distribution, Lewis's law and
+/// Aboav–Weaire, each as `STEM.png`, `.svg` and `.csv`.
+pub struct Stems<'a> {
+    /// The polygon distribution beside epithelia's.
+    pub polygons: &'a Path,
+    /// Lewis's law.
+    pub lewis: &'a Path,
+    /// Aboav–Weaire.
+    pub aboav: &'a Path,
+}
+
+/// Writes the polygon distribution, Lewis's law and Aboav–Weaire of
+/// `frame` (described by `when`) to `stems`; returns the frame's topology.
+pub fn write_frame(stems: &Stems, when: &str, frame: &Frame) -> Result<Topology, String> {
     let t = topology::topology(frame, |_| true);
-    write_polygons(&out.join(format!("{stem}polygons")), when, &t)?;
-    write_lewis(&out.join(format!("{stem}lewis")), when, &t)?;
-    write_aboav(&out.join(format!("{stem}aboav")), when, &t)?;
-    Ok(summary(&t))
+    write_polygons(stems.polygons, when, &t)?;
+    write_lewis(stems.lewis, when, &t)?;
+    write_aboav(stems.aboav, when, &t)?;
+    Ok(t)
 }
 
 /// The numbers of a frame's topology, for `analysis.json` and reports.
@@ -179,12 +185,14 @@ fn write_aboav(stem: &Path, when: &str, t: &Topology) -> Result<(), String> {
     write_atomic(&stem.with_extension("csv"), csv.as_bytes())
 }
 
+/// One frame of a run as [`exchanges`] sees it: time, cells, mean number
+/// of sides, and what changed since the frame before (`None` for the
+/// first).
+pub type FrameExchanges = (f64, usize, f64, Option<topology::Exchanges>);
+
 /// The sides of every frame of `run` (rebuilt from the trajectory) and what
-/// changed between consecutive frames, as `STEM.csv` (`time, cells,
-/// mean_sides, lost, gained, t1, divisions, removed`; the first frame has
-/// no exchanges) and `STEM.png`/`.svg` (neighbour exchanges and divisions
-/// per frame against time). Returns the totals as JSON.
-pub fn write_exchanges(stem: &Path, run: &RunData) -> Result<serde_json::Value, String> {
+/// changed between consecutive frames.
+pub fn exchanges(run: &RunData) -> Result<Vec<FrameExchanges>, String> {
     let rule = sides::SideRule::for_model(&run.model);
     let mut rows = Vec::new();
     let mut prev: Option<FrameSides> = None;
@@ -201,6 +209,15 @@ pub fn write_exchanges(stem: &Path, run: &RunData) -> Result<serde_json::Value, 
         rows.push((tissue.time, tissue.n_cells(), mean, ex));
         prev = Some(now);
     }
+    Ok(rows)
+}
+
+/// [`exchanges`] as `STEM.csv` (`time, cells, mean_sides, lost, gained,
+/// t1, divisions, removed`; the first frame has no exchanges) and
+/// `STEM.png`/`.svg` (neighbour exchanges and divisions per frame against
+/// time). Returns the totals as JSON.
+pub fn write_exchanges(stem: &Path, run: &RunData) -> Result<serde_json::Value, String> {
+    let rows = exchanges(run)?;
     let mut csv = String::from("time,cells,mean_sides,lost,gained,t1,divisions,removed\n");
     let (mut t1, mut div, mut removed) = (0usize, 0usize, 0usize);
     for (time, cells, mean, ex) in &rows {

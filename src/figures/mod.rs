@@ -34,6 +34,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 use tissue::TissueRuns;
 
+mod beyond;
 mod tissue;
 
 /// How big the runs are.
@@ -89,7 +90,7 @@ pub struct RunSpec {
 }
 
 /// The runs behind the figures.
-pub const RUNS: [RunSpec; 9] = [
+pub const RUNS: [RunSpec; 10] = [
     RunSpec {
         name: "filament-parallel",
         file: "filament-parallel.toml",
@@ -142,6 +143,12 @@ pub const RUNS: [RunSpec; 9] = [
         name: "inclusion-friction",
         file: "inclusion-friction.toml",
         stiff_soft: true,
+        ten_cycles: false,
+    },
+    RunSpec {
+        name: "monolayer",
+        file: "monolayer.toml",
+        stiff_soft: false,
         ten_cycles: false,
     },
 ];
@@ -271,6 +278,41 @@ pub fn reusable(dir: &Path, scenario: &Scenario) -> bool {
     ended && read::load_scenario(&dir.join("scenario.toml")).is_ok_and(|s| &s == scenario)
 }
 
+/// Runs `scenario` into `dir`, or reuses the finished run of exactly it
+/// there ([`reusable`]); returns whether it was reused. `what` names the
+/// run in messages.
+fn run_or_reuse(
+    what: &str,
+    scenario: Scenario,
+    dir: &Path,
+    opts: &FigureOptions,
+) -> Result<bool, String> {
+    if reusable(dir, &scenario) {
+        if opts.progress {
+            tracing::info!("figures: reusing {}", dir.display());
+        }
+        return Ok(true);
+    }
+    if opts.progress {
+        tracing::info!("figures: running {what}");
+    }
+    let ro = RunOptions {
+        out: dir.to_path_buf(),
+        force: true,
+        threads: opts.threads,
+        progress: opts.progress,
+        stop: opts.stop.clone(),
+        vtk: false,
+    };
+    let report = runner::run(scenario, &ro).map_err(|e| format!("run {what}: {e}"))?;
+    if report.outcome == Outcome::Interrupted {
+        return Err(format!(
+            "interrupted during run {what}; run `cedem figures` again to go on (finished runs are reused)"
+        ));
+    }
+    Ok(false)
+}
+
 /// Runs (or reuses) one experiment into `runs/<name>` under `opts.out`,
 /// with `extra` overrides if it is a stiff/soft run ([`resolve`]).
 fn ensure_run(
@@ -281,38 +323,12 @@ fn ensure_run(
 ) -> Result<RunRecord, String> {
     let (scenario, overrides) = resolve(spec, opts, extra)?;
     let dir = opts.out.join(runs).join(spec.name);
-    let reused = reusable(&dir, &scenario);
-    if !reused {
-        if opts.progress {
-            tracing::info!(
-                "figures: running {} ({}{})",
-                spec.name,
-                spec.file,
-                if overrides.is_empty() {
-                    String::new()
-                } else {
-                    format!(", {}", overrides.join(" "))
-                }
-            );
-        }
-        let ro = RunOptions {
-            out: dir.clone(),
-            force: true,
-            threads: opts.threads,
-            progress: opts.progress,
-            stop: opts.stop.clone(),
-            vtk: false,
-        };
-        let report = runner::run(scenario, &ro).map_err(|e| format!("run {}: {e}", spec.name))?;
-        if report.outcome == Outcome::Interrupted {
-            return Err(format!(
-                "interrupted during run {}; run `cedem figures` again to go on (finished runs are reused)",
-                spec.name
-            ));
-        }
-    } else if opts.progress {
-        tracing::info!("figures: reusing {}", dir.display());
-    }
+    let what = if overrides.is_empty() {
+        format!("{} ({})", spec.name, spec.file)
+    } else {
+        format!("{} ({}, {})", spec.name, spec.file, overrides.join(" "))
+    };
+    let reused = run_or_reuse(&what, scenario, &dir, opts)?;
     let summary = read_summary(&dir).unwrap_or_default();
     Ok(RunRecord {
         spec: *spec,
@@ -748,6 +764,15 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
         );
     }
     claims_out.extend(t5.claims()?);
+    // Beyond the paper: the monolayer's topology (Fig. 8) and the phase
+    // diagram of vein formation (Fig. 9).
+    let mono = load_run(rec("monolayer"), false)?;
+    let (f8, mut beyond_md) = beyond::monolayer(opts, &mono)?;
+    let (f9, s9) = beyond::phase_diagram(opts)?;
+    beyond_md.push_str(&s9);
+    for (name, caption) in f8.into_iter().chain(f9) {
+        figs.push(Written { name, caption });
+    }
     claims_out.sort_by(|a, b| a.id.cmp(&b.id));
     let compared = match &constant {
         Some(c) => Some(Compared {
@@ -767,6 +792,7 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
         &claims_out,
         &integrity,
         compared.as_ref(),
+        &beyond_md,
         sim_wall,
         total,
     );
@@ -805,6 +831,7 @@ fn report_md(
     claims_out: &[Claim],
     integrity: &[tissue::Integrity],
     compared: Option<&Compared>,
+    beyond_md: &str,
     sim_wall: f64,
     total: f64,
 ) -> String {
@@ -910,6 +937,7 @@ fn report_md(
         writeln!(s, "\nIntegrity of the constant-law runs:\n").unwrap();
         s.push_str(&tissue::integrity_table(&c.integrity));
     }
+    s.push_str(beyond_md);
     writeln!(s, "\n## How the shapes of Fig. 2 are measured\n").unwrap();
     writeln!(
         s,

@@ -119,7 +119,12 @@ pub const CROSSINGS_PER_CELL: f64 = 0.05;
 impl Integrity {
     /// From a run's `timeseries.csv`, `summary.json` and `scenario.toml`.
     pub fn of(rec: &RunRecord) -> Result<Integrity, String> {
-        let path = rec.dir.join("timeseries.csv");
+        Self::of_dir(&rec.dir, rec.spec.name)
+    }
+
+    /// From the files of the run in `dir`, named `run`.
+    pub fn of_dir(dir: &std::path::Path, run: &str) -> Result<Integrity, String> {
+        let path = dir.join("timeseries.csv");
         let text = std::fs::read_to_string(&path)
             .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         let mut lines = text.lines();
@@ -147,13 +152,13 @@ impl Integrity {
             max_bond = max_bond.max(get(bond));
             last_coverage = get(coverage);
         }
-        let scenario = crate::analysis::read::load_scenario(&rec.dir.join("scenario.toml"))?;
+        let scenario = crate::analysis::read::load_scenario(&dir.join("scenario.toml"))?;
         let bond_limit = 2.0 * scenario.contact.repulsion_range;
-        let deaths = super::read_summary(&rec.dir)
+        let deaths = super::read_summary(dir)
             .and_then(|s| s["deaths"].as_u64())
             .unwrap_or(0);
         Ok(Integrity {
-            run: rec.spec.name.to_string(),
+            run: run.to_string(),
             crossings_per_cell: per_cell,
             max_bond,
             bond_limit,

@@ -44,6 +44,7 @@ CELL_ARRAYS = [
     "cells/centroid",
     "cells/circularity",
     "cells/neighbours",
+    "cells/contacts",
     "cells/contact_force",
 ]
 BEAD_ARRAYS = ["particles/cell_id", "particles/velocity", "particles/contact_force"]
@@ -62,6 +63,7 @@ CELL_FRAMES_COLUMNS = [
     "centroid_y",
     "circularity",
     "neighbours",
+    "contacts",
     "contact_force",
 ]
 
@@ -133,6 +135,7 @@ def test_gsd_last_frame_matches_cells_csv(run, frames):
     np.testing.assert_allclose(cells["area"], log["cells/area"], rtol=1e-12)
     np.testing.assert_allclose(cells["contact_force"], log["cells/contact_force"], rtol=1e-12)
     assert list(cells["neighbours"]) == list(log["cells/neighbours"])
+    assert list(cells["contacts"]) == list(log["cells/contacts"])
     # cells.csv holds centroids in [0, L); the trajectory centred on 0.
     lx, ly = last.configuration.box[:2]
     np.testing.assert_allclose(cells["x"] - lx / 2, log["cells/centroid"][:, 0], atol=1e-9)
@@ -187,6 +190,7 @@ def test_vtp_every_frame_equals_the_trajectory(run, frames):
         assert np.array_equal(cell("parent"), log["cells/parent"])
         assert np.array_equal(cell("lineage"), log["cells/lineage"].astype(np.int64))
         assert np.array_equal(cell("neighbours"), log["cells/neighbours"])
+        assert np.array_equal(cell("contacts"), log["cells/contacts"])
         for name in ["area", "perimeter", "circularity", "contact_force"]:
             assert np.array_equal(cell(name), log[f"cells/{name}"]), f"{path.name}: {name}"
         assert cd.GetScalars().GetName() == "type"
