@@ -16,8 +16,10 @@ same command again goes on where it stopped. Written into OUT:
   membranes and opened bonds, docs/growth-study.md), the largest crossings per
   cell and bond over the runs, and the deaths in the inclusion at both μ;
 - ``summary.csv`` and ``summary.md``: one row per point: for each claim the
-  fraction of seeds on which it holds and the run is clean, and the fraction
-  of clean seeds.
+  fraction of seeds on which it holds and the run is clean, the fraction of
+  clean seeds, and the mean fraction of each claim's parts (its ✓ and ✗) that
+  hold; where the study names the seeds its numbers were tuned on
+  (``tuned = [...]``), the same again over the other seeds alone.
 
 Needs pandas. ``--cedem`` names the binary (default: target/release/cedem, built
 by ``cargo build --release``).
@@ -52,9 +54,11 @@ def toml_value(v):
 def load(path):
     with open(path, "rb") as f:
         spec = tomllib.load(f)
-    unknown = set(spec) - {"seeds", "scale", "set", "point", "scenarios"}
+    unknown = set(spec) - {"seeds", "tuned", "scale", "set", "point", "scenarios"}
     if unknown:
-        sys.exit(f"error: {path}: unknown key(s) {sorted(unknown)}; the keys are seeds, scale, scenarios, set, point")
+        sys.exit(f"error: {path}: unknown key(s) {sorted(unknown)}; the keys are seeds, tuned, scale, scenarios, set, point")
+    if set(spec.get("tuned", [])) - set(spec.get("seeds", [])):
+        sys.exit(f"error: {path}: `tuned` must list seeds of `seeds`, got {spec['tuned']}")
     if not spec.get("seeds"):
         sys.exit(f"error: {path}: `seeds` must list at least one seed")
     if spec.get("scale", "full") not in ("full", "quick"):
@@ -100,6 +104,8 @@ def row(point, seed, d, code):
         return r
     for c in j["claims"]:
         r[f"claim_{c['id']}"] = {True: 1, False: 0}.get(c["holds"])
+        held, failed = c["measured"].count("✓"), c["measured"].count("✗")
+        r[f"parts_{c['id']}"] = held / (held + failed) if held + failed else None
     r["clean"] = int(j["clean"])
     runs = {i["run"]: i for i in j["integrity"]}
     r["max_crossings_per_cell"] = max(i["crossings_per_cell"] for i in j["integrity"])
@@ -113,14 +119,15 @@ def row(point, seed, d, code):
     return r
 
 
-def summarise(df):
+def summarise(df, which="all"):
     rows = []
     for point, g in df.groupby("point", sort=False):
-        s = {"point": point, "seeds": len(g), "clean": g["clean"].fillna(0).mean()}
+        s = {"point": point, "which": which, "seeds": len(g), "clean": g["clean"].fillna(0).mean()}
         for c in CLAIMS:
             col = f"claim_{c}"
             held = (g.get(col, pd.Series(dtype=float)).fillna(0) * g["clean"].fillna(0))
             s[f"claim_{c}"] = held.mean()
+            s[f"parts_{c}"] = g.get(f"parts_{c}", pd.Series(dtype=float)).mean()
         s["held_all"] = ((g[[f"claim_{c}" for c in CLAIMS if f"claim_{c}" in g]].fillna(0).min(axis=1))
                          * g["clean"].fillna(0)).mean()
         rows.append(s)
@@ -128,14 +135,20 @@ def summarise(df):
 
 
 def markdown(summary, spec_path, spec):
-    head = ["point", "clean"] + [f"claim {c}" for c in CLAIMS]
-    lines = [f"Study `{os.path.relpath(spec_path, ROOT)}`, seeds {spec['seeds']}, scale {spec.get('scale', 'full')}: "
-             "the fraction of seeds on which each claim holds in clean runs.", "",
-             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for _, s in summary.iterrows():
-        cells = [f"`{s['point']}`", f"{s['clean']:.1f}"] + [f"{s[f'claim_{c}']:.1f}" for c in CLAIMS]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    head = ["point", "seeds", "clean"] + [f"claim {c}" for c in CLAIMS]
+    tuned = spec.get("tuned", [])
+    note = f" (`all`: seeds {spec['seeds']}; `held out`: all but the tuned {tuned})" if tuned else ""
+    lines = [f"Study `{os.path.relpath(os.path.abspath(spec_path), ROOT)}`, scale {spec.get('scale', 'full')}{note}.", ""]
+    for key, what in (("claim", "the fraction of seeds on which each claim holds in clean runs"),
+                      ("parts", "the mean fraction of each claim's parts that hold (clean or not)")):
+        lines += [f"{what[0].upper()}{what[1:]}:", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for _, s in summary.iterrows():
+            seeds = "all" if s["which"] == "all" else "held out"
+            cells = [f"`{s['point']}`", seeds, f"{s['clean']:.1f}"] + [
+                "–" if pd.isna(s[f"{key}_{c}"]) else f"{s[f'{key}_{c}']:.2f}" for c in CLAIMS]
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
 
 
 def main(argv=None):
@@ -161,6 +174,10 @@ def main(argv=None):
     df = pd.DataFrame(rows)
     df.to_csv(os.path.join(args.out, "study.csv"), index=False)
     summary = summarise(df)
+    held_out = df[~df["seed"].isin(spec.get("tuned", []))]
+    if spec.get("tuned") and len(held_out):
+        summary = pd.concat([summary, summarise(held_out, "held out")]).sort_values(
+            "point", key=lambda c: c.map({p["name"]: i for i, p in enumerate(spec["point"])}), kind="stable")
     summary.to_csv(os.path.join(args.out, "summary.csv"), index=False)
     with open(os.path.join(args.out, "summary.md"), "w") as f:
         f.write(markdown(summary, args.spec, spec))

@@ -786,3 +786,35 @@ fn figures_smoke() {
     assert_eq!(grid.lines().count(), 1 + 4 * 3, "{grid}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The constant-law comparison of `figures` is MODEL.md's model: the
+/// overrides turn every stiff/soft scenario back into the defaults'
+/// calibration (docs/calibration.md), whatever the file's calibration is.
+#[test]
+fn model_md_overrides_restore_the_calibration_of_model_md() {
+    use cedem::config::{GrowthLawKind, Scenario, load_file};
+    let d = Scenario::default();
+    for f in [
+        "mixture",
+        "mixture-friction",
+        "inclusion",
+        "inclusion-friction",
+    ] {
+        let path = PathBuf::from(format!("scenarios/{f}.toml"));
+        let file = load_file(&path, &[]).unwrap();
+        let o = cedem::figures::model_md_overrides(&file);
+        let s = load_file(&path, &o).unwrap();
+        assert_eq!(s.growth.law, GrowthLawKind::Constant, "{f}");
+        assert_eq!(s.division.interval, d.division.interval, "{f}");
+        assert_eq!(s.mechanics.bond_damping, d.mechanics.bond_damping, "{f}");
+        for t in &s.cell_type {
+            let dt = d.cell_type.iter().find(|x| x.name == t.name).unwrap();
+            assert_eq!(
+                (t.rest_length, t.pressure, t.stiffness),
+                (dt.rest_length, dt.pressure, dt.stiffness),
+                "{f}: {}",
+                t.name
+            );
+        }
+    }
+}

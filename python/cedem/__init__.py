@@ -200,6 +200,25 @@ class Run:
         with open(path, encoding="utf-8") as f:
             return json.load(f)
 
+    def topology(self, i=-1):
+        """The epithelial topology of frame ``i`` (default: the last), a dict:
+        ``polygons`` (the number of cells with ``n`` sides at index ``n``),
+        ``mean_sides``, ``variance``, ``distance_to_epithelia`` (total
+        variation distance to the fly wing disc's distribution), ``lewis`` and
+        ``lewis_fit`` (mean area of ``n``-sided cells over the mean, and its
+        line), ``aboav``, ``aboav_fit`` and ``aboav_a`` (mean sides of the
+        neighbours of ``n``-sided cells; Aboav's ``a``). Sides are as in the
+        ``neighbours`` column (docs/analysis.md)."""
+        return self._traj.topology(int(i))
+
+    def exchanges(self):
+        """Every frame's ``time``, ``cells`` and ``mean_sides``, with the
+        neighbour exchanges (``t1``; ``lost`` and ``gained`` sides),
+        ``divisions`` and ``removed`` cells since the frame before (``None``
+        for the first frame): a list of dicts, one per frame (a
+        ``pandas.DataFrame(run.exchanges())`` is the table)."""
+        return self._traj.exchanges()
+
     def __repr__(self):
         return f"<cedem.Run {self.dir!r}: {len(self)} frames, t = {self.times[0]}..{self.times[-1]}>"
 

@@ -151,6 +151,53 @@ impl Trajectory {
         scenario_dict(py, &self.run.scenario)
     }
 
+    /// The topology of frame ``i`` (negative: from the end) as a dict:
+    /// ``polygons`` (cells with ``n`` sides at index ``n``), ``mean_sides``,
+    /// ``variance``, ``distance_to_epithelia``, ``lewis`` (per class: ``n``,
+    /// ``cells``, ``mean`` area over the mean area) with ``lewis_fit``
+    /// (``slope``, ``intercept``, ``r2``), ``aboav`` (per class: the mean
+    /// sides of the neighbours) with ``aboav_fit`` and ``aboav_a``
+    /// (docs/analysis.md).
+    ///
+    /// Raises:
+    ///     IndexError: no such frame.
+    fn topology<'py>(&self, py: Python<'py>, i: i64) -> PyResult<Bound<'py, PyAny>> {
+        let k = self
+            .run
+            .frame_index(i)
+            .map_err(pyo3::exceptions::PyIndexError::new_err)?;
+        let data = cedem::analysis::analyze::load_frame(&self.run, k).map_err(PyOSError::new_err)?;
+        let t = cedem::analysis::topology::topology(&data.frame, |_| true);
+        json_to_py(py, &cedem::analysis::epithelia::summary(&t))
+    }
+
+    /// Every frame's ``time``, ``cells`` and ``mean_sides``, and what
+    /// changed since the frame before: ``lost`` and ``gained`` sides between
+    /// cells present in both, ``t1`` (neighbour exchanges, the smaller of
+    /// the two), ``divisions`` and ``removed`` (cells gone without
+    /// dividing); ``None`` for the first frame. A list of dicts.
+    fn exchanges<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let rows = cedem::analysis::epithelia::exchanges(&self.run).map_err(PyOSError::new_err)?;
+        rows.into_iter()
+            .map(|(time, cells, mean, ex)| {
+                let d = PyDict::new(py);
+                d.set_item("time", time)?;
+                d.set_item("cells", cells)?;
+                d.set_item("mean_sides", mean)?;
+                for (k, v) in [
+                    ("lost", ex.map(|e| e.lost)),
+                    ("gained", ex.map(|e| e.gained)),
+                    ("t1", ex.map(|e| e.t1)),
+                    ("divisions", ex.map(|e| e.divisions)),
+                    ("removed", ex.map(|e| e.removed)),
+                ] {
+                    d.set_item(k, v)?;
+                }
+                Ok(d)
+            })
+            .collect()
+    }
+
     /// Frame ``i`` (negative: from the end) as a dict; see ``cedem.Frame``.
     ///
     /// Raises:

@@ -22,7 +22,9 @@ MIXTURE = str(REPO / "scenarios" / "mixture.toml")
 # Eight cells of the mixture in a 6×6 box: they grow and divide within t = 0.05.
 SMALL = {
     "initial.count": 8,
-    "domain.size": [6.0, 6.0],
+    # Near the division area, so that cells divide at the first check.
+    "initial.area": 0.95,
+    "domain.size": [5.0, 5.0],
     "run.duration": 0.05,
     "run.output_interval": 0.01,
 }
@@ -324,7 +326,7 @@ def test_run_and_load_round_trip(tmp_path):
     assert len(run) == 6  # t = 0, 0.01, …, 0.05
     assert np.all(np.diff(run.times) > 0)
     assert run.times[0] == 0.0 and run.times[-1] == pytest.approx(0.05)
-    assert run.types == ["stiff", "soft"] and list(run.box) == [6.0, 6.0]
+    assert run.types == ["stiff", "soft"] and list(run.box) == SMALL["domain.size"]
     assert run.summary["checksum"] == summary["checksum"]
     assert run.parameters["run"]["seed"] == 3
     assert run.scenario == (out / "scenario.toml").read_text()
@@ -352,10 +354,20 @@ def test_run_and_load_round_trip(tmp_path):
     assert np.array_equal(last.velocities, sim.velocities())
     assert np.array_equal(last.contact_forces, sim.contact_forces())
     cells = sim.cells()
-    for key in ("id", "type_id", "generation", "parent", "lineage", "area", "perimeter", "circularity", "neighbours", "contact_force"):
+    for key in ("id", "type_id", "generation", "parent", "lineage", "area", "perimeter", "circularity", "neighbours", "contacts", "contact_force"):
         assert np.array_equal(last.cells[key], cells[key]), key
     assert np.abs(last.cells["centroid"] - cells["centroid"]).max() < 1e-12
     assert np.array_equal(last.bead_cell_id, cells["id"][sim.bead_cell()])
+
+    # The topology of a frame: its polygon classes are the sides of its cells.
+    topo = run.topology()
+    assert sum(topo["polygons"]) == last.n_cells
+    assert [sum(1 for n in last.cells["neighbours"] if n == k) for k in range(len(topo["polygons"]))] == topo["polygons"]
+    assert topo["mean_sides"] == pytest.approx(np.mean(last.cells["neighbours"]))
+    ex = run.exchanges()
+    assert len(ex) == len(run) and ex[0]["t1"] is None
+    assert all(e["t1"] is not None and e["removed"] == 0 for e in ex[1:])
+    assert sum(e["divisions"] for e in ex[1:]) == summary["divisions"]
 
 
 def test_run_refuses_a_used_directory_unless_forced(tmp_path):

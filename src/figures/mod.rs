@@ -190,6 +190,30 @@ pub fn quick_overrides(base: &Scenario, scale: Scale) -> Vec<String> {
     o
 }
 
+/// The overrides that give a stiff/soft scenario MODEL.md's model and
+/// calibration (docs/calibration.md): the constant pressure, and each cell
+/// type's rest length and pressure, the division interval and the bond
+/// damping of [`Scenario::default`]. A type not among the defaults keeps
+/// its own numbers.
+pub fn model_md_overrides(scenario: &Scenario) -> Vec<String> {
+    let d = Scenario::default();
+    let mut o = vec![
+        "growth.law=\"constant\"".to_string(),
+        format!("division.interval={:?}", d.division.interval),
+        format!("mechanics.bond_damping={:?}", d.mechanics.bond_damping),
+    ];
+    for t in &scenario.cell_type {
+        if let Some(dt) = d.cell_type.iter().find(|x| x.name == t.name) {
+            o.push(format!(
+                "cell_type.{}.rest_length={:?}",
+                t.name, dt.rest_length
+            ));
+            o.push(format!("cell_type.{}.pressure={:?}", t.name, dt.pressure));
+        }
+    }
+    o
+}
+
 /// Loads a scenario file with overrides, errors as one line each.
 fn load(path: &Path, overrides: &[String]) -> Result<Scenario, String> {
     config::load_file(path, overrides).map_err(|errors| {
@@ -454,7 +478,7 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
         records.push(ensure_run(spec, opts, "runs", &[])?);
     }
     let t5 = TissueRuns::ensure(opts, "runs", &[])?;
-    // The same experiments with MODEL.md's constant pressure, for the
+    // The same experiments with MODEL.md's model and calibration, for the
     // report's comparison, where the scenarios use another growth law.
     let law = t5.mix.run.scenario.growth.law;
     let constant = if law == GrowthLawKind::Constant {
@@ -463,7 +487,7 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
         Some(TissueRuns::ensure(
             opts,
             "runs-constant-law",
-            &["growth.law=\"constant\"".to_string()],
+            &model_md_overrides(&t5.mix.run.scenario),
         )?)
     };
     records.extend(t5.records.iter().cloned());
@@ -803,7 +827,7 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
     Ok(path)
 }
 
-/// The claims of the stiff/soft runs under MODEL.md's constant pressure,
+/// The claims of the stiff/soft runs under MODEL.md's model and calibration,
 /// beside those of the scenarios' growth law.
 struct Compared {
     /// The scenarios' law.
@@ -908,9 +932,11 @@ fn report_md(
             .unwrap_or_default();
         writeln!(
             s,
-            "\n## The growth law `{law}` against MODEL.md's constant pressure\n\n\
-             The same stiff/soft experiments with `growth.law = \"constant\"` \
-             (`runs-constant-law/`), every other key as above.\n"
+            "\n## The growth law `{law}` against MODEL.md's model\n\n\
+             The same stiff/soft experiments with MODEL.md's model and calibration \
+             (`runs-constant-law/`): `growth.law = \"constant\"` and the rest lengths, \
+             pressures, division interval and bond damping of docs/calibration.md (the \
+             overrides are in the run table), every other key as above.\n"
         )
         .unwrap();
         writeln!(
