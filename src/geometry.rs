@@ -25,8 +25,14 @@ pub fn signed_area(p: &[DVec2]) -> f64 {
 
 /// Perimeter of the closed ring.
 pub fn perimeter(p: &[DVec2]) -> f64 {
-    let n = p.len();
-    (0..n).map(|k| (p[(k + 1) % n] - p[k]).length()).sum()
+    // Segment k → k+1 in order, then the closing one: the order of the sum
+    // of the plain `(k + 1) % n` loop, without a division per segment (the
+    // growth laws take a perimeter per cell before every force evaluation).
+    let Some((&last, _)) = p.split_last() else {
+        return 0.0;
+    };
+    let open: f64 = p.windows(2).map(|w| (w[1] - w[0]).length()).sum();
+    open + (p[0] - last).length()
 }
 
 /// Polygon (area) centroid. Falls back to the vertex mean for a degenerate ring.
@@ -192,6 +198,21 @@ pub fn regular_polygon_radius(a: f64, n: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The perimeter has the bits of the sum in ring order, segment
+        /// `k → (k + 1) mod n` for `k = 0 … n − 1`.
+        #[test]
+        fn perimeter_sums_the_segments_in_ring_order(
+            xy in proptest::collection::vec((-10.0f64..10.0, -10.0f64..10.0), 1..80)
+        ) {
+            let p: Vec<DVec2> = xy.iter().map(|&(x, y)| DVec2::new(x, y)).collect();
+            let n = p.len();
+            let reference: f64 = (0..n).map(|k| (p[(k + 1) % n] - p[k]).length()).sum();
+            prop_assert_eq!(perimeter(&p).to_bits(), reference.to_bits());
+        }
+    }
 
     fn square() -> Vec<DVec2> {
         vec![

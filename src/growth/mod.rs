@@ -118,8 +118,14 @@ impl GrowthLaw {
             }
             GrowthLaw::Osmotic(o) => o.factor(tissue.area(c)),
             GrowthLaw::Crowding(w) => {
+                let age = tissue.time - tissue.cells[c].birth_time;
+                // A young cell pushes with `P` whatever its shape: no
+                // perimeter to take.
+                if w.youth.factor(age) == 1.0 {
+                    return 1.0;
+                }
                 let (perimeter, rest) = perimeters(tissue, model, c);
-                w.factor(tissue.time - tissue.cells[c].birth_time, perimeter, rest)
+                w.factor(age, perimeter, rest)
             }
         }
     }
