@@ -9,8 +9,8 @@
 //! 64-bit lanes (`__m256d`) beside the doubles, four 32-bit lanes
 //! (`__m128i`) beside the indices; `wide` and `narrow` convert.
 
-use crate::forces::Fetch;
 use crate::model::Domain;
+use crate::simd::Fetch;
 use std::arch::x86_64::*;
 
 /// Whether the AVX2 loops may run: the CPU has AVX2 and the level of

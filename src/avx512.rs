@@ -3,8 +3,8 @@
 //! positions and minimum-image separations in lanes. Every operation is the
 //! IEEE operation of the scalar code, so lanes give the scalar bits.
 
-use crate::forces::Fetch;
 use crate::model::Domain;
+use crate::simd::Fetch;
 use std::arch::x86_64::*;
 
 /// Whether the AVX-512 loops may run: the CPU has AVX-512F, AVX-512VL and

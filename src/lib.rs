@@ -17,6 +17,7 @@ pub mod config;
 pub mod convert;
 pub mod division;
 pub mod export;
+pub mod fetch;
 pub mod figures;
 pub mod forces;
 pub mod geometry;

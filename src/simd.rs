@@ -17,6 +17,10 @@
 //! the level is the one asked for, capped at the CPU's, unchecked. What is
 //! asked for: `cedem --simd LEVEL`, else `CEDEM_SIMD=LEVEL`, else `auto`.
 //!
+//! How the lane loops fetch scattered values ([`Fetch`]) is here too; which
+//! way is faster on this machine is timed once per process by
+//! [`crate::fetch::fastest`].
+//!
 //! This module depends on nothing else of the crate, so that the kernels
 //! can ask it without an import circle through the check.
 
@@ -257,6 +261,60 @@ pub(crate) type TestFault = Fault;
 /// Outside the tests there is nothing to inject.
 #[cfg(not(test))]
 pub(crate) type TestFault = std::convert::Infallible;
+
+/// How the lane loops fetch a register's values from as many places: by the
+/// CPU's gather instructions, or by plain loads assembled in a register. Both give
+/// the same values, so the same bits; which is faster depends on the
+/// machine (on CPUs whose microcode mitigates Gather Data Sampling a gather
+/// costs several times eight loads).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fetch {
+    /// `vgatherdpd` and `vpgatherdd`.
+    Gather,
+    /// One 16-byte (or 4-byte) load per lane.
+    Loads,
+}
+
+impl Fetch {
+    /// The name `cedem bench` reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fetch::Gather => "gathers",
+            Fetch::Loads => "loads",
+        }
+    }
+
+    /// The faster of the two by `pass`, which fetches the positions of the
+    /// beads `order` (2 048 beads, 32 KiB, scattered) from `positions` once
+    /// and returns a checksum: the best of five passes each way. Panics if
+    /// the two checksums differ.
+    #[cfg(target_arch = "x86_64")]
+    pub(crate) fn faster_by(pass: impl Fn(Fetch, &[f64], &[u32]) -> f64) -> Fetch {
+        const BEADS: usize = 2048;
+        let positions: Vec<f64> = (0..2 * BEADS).map(|k| k as f64).collect();
+        let order: Vec<u32> = (0..BEADS as u32)
+            .map(|k| k.wrapping_mul(2_654_435_761) % BEADS as u32)
+            .collect();
+        let time = |how: Fetch| {
+            let mut best = std::time::Duration::MAX;
+            let mut sum = 0.0;
+            for _ in 0..5 {
+                let t = std::time::Instant::now();
+                sum = pass(how, &positions, &order);
+                best = best.min(t.elapsed());
+            }
+            (best, sum)
+        };
+        let (gather, a) = time(Fetch::Gather);
+        let (loads, b) = time(Fetch::Loads);
+        assert_eq!(a.to_bits(), b.to_bits(), "the two fetches disagree");
+        if loads < gather {
+            Fetch::Loads
+        } else {
+            Fetch::Gather
+        }
+    }
+}
 
 #[cfg(test)]
 mod tests {

@@ -56,8 +56,9 @@
 
 use crate::measure::Frame;
 use crate::model::Model;
+use crate::output::layout::NAME_BYTES;
 use crate::output::oplog;
-use crate::output::record::{FrameRecord, NAME_BYTES};
+use crate::output::record::FrameRecord;
 use crate::tissue::Tissue;
 use hoomd_gsd::file_layer::GsdFile;
 use std::path::{Path, PathBuf};
@@ -559,11 +560,45 @@ mod tests {
         ]
     }
 
-    /// The layout the readers check ([`crate::output::gsd_read::LAYOUT`]) is
+    /// The record read back from the GSD file equals the record written,
+    /// every field and every bit.
+    #[test]
+    fn record_round_trips_through_the_gsd_file() {
+        let model = Model::from_scenario(&Scenario::default());
+        let t = crate::output::record::tests::tissue();
+        let frame = crate::measure::measure(&t, &model, 0.05);
+        let rec = FrameRecord::of(&t, &model, &frame).unwrap();
+        assert_eq!(rec.cells.parent, [-1, -1, 0]);
+        assert_eq!(rec.type_names, ["stiff", "soft"]);
+        assert_eq!(rec.bonds[9], [9, 0]);
+        let path = std::env::temp_dir().join(format!("cedem-record-{}.gsd", std::process::id()));
+        let mut traj = Trajectory::create(&path, &model).unwrap();
+        traj.append_record(&rec).unwrap();
+        traj.close().unwrap();
+        let gsd = crate::output::gsd_read::open(&path).unwrap();
+        let back = FrameRecord::read(&gsd, 0, &path).unwrap();
+        assert_eq!(back, rec);
+        assert_eq!(FrameRecord::read_time(&gsd, 0, &path).unwrap(), 0.75);
+        let cells = FrameRecord::read_cells(&gsd, 0, &path).unwrap();
+        assert_eq!(
+            (cells.cells, cells.time, cells.step),
+            (rec.cells.clone(), 0.75, 150)
+        );
+        assert!(cells.position.is_empty() && cells.velocity.is_empty());
+        let e = FrameRecord::read(&gsd, 1, &path).unwrap_err();
+        assert!(
+            e.contains("frame 1") && e.contains("configuration/box"),
+            "{e}"
+        );
+        drop(gsd);
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    /// The layout the readers check ([`crate::output::layout::LAYOUT`]) is
     /// the one written, chunk for chunk in the order of writing.
     #[test]
     fn the_readers_layout_is_the_written_one() {
-        use crate::output::gsd_read::{LAYOUT, Rows, type_name};
+        use crate::output::layout::{LAYOUT, Rows, type_name};
         let written = layout(22, 2);
         assert_eq!(LAYOUT.len(), written.len());
         for ((name, ty, rows, columns), (w_name, w_ty, w_rows, w_columns)) in

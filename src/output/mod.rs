@@ -5,6 +5,7 @@
 
 pub mod gsd;
 pub mod gsd_read;
+pub mod layout;
 pub mod movie;
 pub mod oplog;
 pub mod plot;

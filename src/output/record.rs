@@ -1,5 +1,5 @@
 //! One output frame as the trajectory stores it: the values of every chunk
-//! of the GSD layout ([`crate::output::gsd`]), in the file's types.
+//! of the GSD layout ([`crate::output::layout`]), in the file's types.
 //!
 //! A run builds the record of each frame once ([`FrameRecord::of`]) and
 //! writes it to every format: `trajectory.gsd`, `cell_frames.csv` and the
@@ -11,15 +11,16 @@
 
 use crate::measure::Frame;
 use crate::model::Model;
-use crate::output::gsd_read::{GsdReader, Value};
+use crate::output::gsd_read::GsdReader;
+use crate::output::layout::Value;
 use crate::tissue::Tissue;
 use glam::DVec2;
 use std::io::{Read, Seek};
 use std::path::Path;
 
-/// Bytes per type name in `particles/types` and `bonds/types` (including
-/// the terminating NUL), as `hoomd-gsd` writes them.
-pub const NAME_BYTES: usize = 64;
+/// Bytes per type name in `particles/types` and `bonds/types` (defined in
+/// [`crate::output::layout`]).
+pub use crate::output::layout::NAME_BYTES;
 
 /// The per-cell chunks `log/cells/*` of one frame, one entry per cell in
 /// storage order.
@@ -451,14 +452,14 @@ impl<R: Read + Seek> Reader<'_, R> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::config::Scenario;
     use crate::geometry::regular_polygon;
-    use crate::output::gsd::Trajectory;
 
-    /// Three cells, the last a daughter of the first; one straddles x = Lx.
-    fn tissue() -> Tissue {
+    /// Three cells, the last a daughter of the first; one straddles x = Lx
+    /// (also the tissue of the GSD writer's round trip of a record).
+    pub(crate) fn tissue() -> Tissue {
         let mut t = Tissue::default();
         for (type_id, c, n) in [
             (0u16, DVec2::new(3.0, 3.0), 10usize),
@@ -477,40 +478,6 @@ mod tests {
         t.time = 0.75;
         t.step = 150;
         t
-    }
-
-    /// The record read back from the GSD file equals the record written,
-    /// every field and every bit.
-    #[test]
-    fn record_round_trips_through_the_gsd_file() {
-        let model = Model::from_scenario(&Scenario::default());
-        let t = tissue();
-        let frame = crate::measure::measure(&t, &model, 0.05);
-        let rec = FrameRecord::of(&t, &model, &frame).unwrap();
-        assert_eq!(rec.cells.parent, [-1, -1, 0]);
-        assert_eq!(rec.type_names, ["stiff", "soft"]);
-        assert_eq!(rec.bonds[9], [9, 0]);
-        let path = std::env::temp_dir().join(format!("cedem-record-{}.gsd", std::process::id()));
-        let mut traj = Trajectory::create(&path, &model).unwrap();
-        traj.append_record(&rec).unwrap();
-        traj.close().unwrap();
-        let gsd = crate::output::gsd_read::open(&path).unwrap();
-        let back = FrameRecord::read(&gsd, 0, &path).unwrap();
-        assert_eq!(back, rec);
-        assert_eq!(FrameRecord::read_time(&gsd, 0, &path).unwrap(), 0.75);
-        let cells = FrameRecord::read_cells(&gsd, 0, &path).unwrap();
-        assert_eq!(
-            (cells.cells, cells.time, cells.step),
-            (rec.cells.clone(), 0.75, 150)
-        );
-        assert!(cells.position.is_empty() && cells.velocity.is_empty());
-        let e = FrameRecord::read(&gsd, 1, &path).unwrap_err();
-        assert!(
-            e.contains("frame 1") && e.contains("configuration/box"),
-            "{e}"
-        );
-        drop(gsd);
-        std::fs::remove_file(&path).unwrap();
     }
 
     #[test]
