@@ -107,7 +107,7 @@ pub struct Model {
     pub dt: f64,
     /// The growth law: how each cell's pressure follows from its state
     /// (`[growth]`).
-    pub growth: crate::growth::GrowthLaw,
+    pub growth: crate::growth::law::GrowthLaw,
 }
 
 impl Model {
@@ -163,7 +163,7 @@ impl Model {
                 wall_range: s.domain.wall_range,
             },
             dt: s.run.dt,
-            growth: crate::growth::GrowthLaw::from_config(&s.growth),
+            growth: crate::growth::law::GrowthLaw::from_config(&s.growth),
         }
     }
 

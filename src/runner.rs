@@ -202,7 +202,7 @@ fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<
         None
     };
     let per_frame = PerFrame { cell_frames, vtk };
-    let mut s = Session::new(opts, sim, traj, series, per_frame, Schedule::default());
+    let mut s = RunInProgress::new(opts, sim, traj, series, per_frame, Schedule::default());
     s.record()?;
     s.schedule.frames = 1;
     s.schedule.last_frame_step = 0;
@@ -273,7 +273,7 @@ fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeErr
         .map_err(ResumeError::Failed)?;
     let traj = Trajectory::open_append(&traj_path).map_err(refused)?;
     let resumed_from = sim.tissue.step;
-    let mut s = Session::new(opts, sim, traj, series, per_frame, schedule);
+    let mut s = RunInProgress::new(opts, sim, traj, series, per_frame, schedule);
     s.last_checkpoint = Some((s.sim.tissue.step, s.sim.tissue.time));
     let ran = match status {
         Status::Running | Status::Interrupted => s.drive().map_err(ResumeError::Failed)?,
@@ -424,7 +424,7 @@ impl Ran {
 }
 
 /// One run in progress: the simulation and what the outputs need.
-struct Session<'a> {
+struct RunInProgress<'a> {
     opts: &'a RunOptions,
     sim: Simulation,
     /// `None` once a write failed: the file is never touched again.
@@ -438,7 +438,7 @@ struct Session<'a> {
     last_checkpoint: Option<(u64, f64)>,
 }
 
-impl<'a> Session<'a> {
+impl<'a> RunInProgress<'a> {
     fn new(
         opts: &'a RunOptions,
         sim: Simulation,
@@ -447,7 +447,7 @@ impl<'a> Session<'a> {
         per_frame: PerFrame,
         schedule: Schedule,
     ) -> Self {
-        Session {
+        RunInProgress {
             opts,
             sim,
             traj: Some(traj),
