@@ -1,36 +1,40 @@
 #!/usr/bin/env bash
-# Rebuilds a tried-and-removed variant (or a timing-only build) of the step and times it
-# against the commit it was made from, alternating the two binaries (docs/performance.md).
+# Times two builds of cedem against each other with `cedem bench` (docs/performance.md,
+# How to measure): two commits, or a commit and a patch on it.
 #
-#   bench/experiments/run.sh PATCH BASE [ROUNDS] [-- BENCH ARGS]
-#   bench/experiments/run.sh bench/experiments/packed-pairs.patch 581b4f5 6 -- --beads 100000 --steps 200 --threads 1
+#   bench/compare.sh VARIANT BASE [ROUNDS] [-- BENCH ARGS]
+#   PAIRED=1 bench/compare.sh HEAD 17b83d0 8 -- --beads 100000 --steps 600
+#   git show 17b83d0:bench/experiments/bonds-ahead-four.patch > /tmp/p.patch
+#   PAIRED=1 bench/compare.sh /tmp/p.patch 19072ec 6 -- --beads 100000 --steps 600
 #
-# PATCH may also be a commit (the variant is that commit: two versions of cedem) or `-`
-# (the variant is BASE itself: how far the method's ratio strays from 1).
+# VARIANT is a commit, a patch file (the variant is BASE with it applied), `-` (the
+# variant is BASE itself: how far the method's ratio strays from 1), or a built cedem
+# binary; BASE is a commit or a built binary (used as they are, nothing built).
 #
-# Builds BASE and BASE + PATCH in git worktrees under ${WORK:-target/experiments}, then
-# runs `cedem bench ARGS` ROUNDS times for each, alternating, and prints the medians of
-# bead_steps_per_second (all terms, and without friction and pressure; with --growing, of
-# the growing tissue, and growing_over_static).
+# Builds BASE and the variant in git worktrees under ${WORK:-target/compare}, then runs
+# `cedem bench ARGS` ROUNDS times for each (default 5), alternating, and prints the
+# medians of bead_steps_per_second (all terms, and without friction and pressure; with
+# --growing, of the growing tissue, and growing_over_static).
 #
 # PAIRED=1: runs the two at the same time instead, one thread each, pinned to cores 0
 # and 1 (swapped every round), and prints the median of the per-round ratios
 # variant / base. Both see the same phase of a noisy machine, so the ratio is much
 # steadier than alternating runs (±3% against ±20%); ARGS must not set --threads. Each
-# round's two JSON lines are appended to $work/paired.jsonl.
+# round's two JSON lines are appended to $WORK/paired.jsonl.
+#
+# The worktrees stay registered for the next run; `git worktree remove --force
+# target/compare/base` (and `.../variant`) removes them.
 set -euo pipefail
-cd "$(dirname "$0")/../.."
-# BASE and a commit PATCH resolve here, not in the worktrees (where HEAD is their own).
-variant=$1; base=$(git rev-parse --verify "$2^{commit}"); shift 2
-patch=""; commit=$base
-if [ "$variant" = - ]; then :
-elif [ -f "$variant" ]; then patch=$(realpath "$variant")
-else commit=$(git rev-parse --verify "$variant^{commit}"); fi
+cd "$(dirname "$0")/.."
+# BASE and a commit VARIANT resolve here, not in the worktrees (where HEAD is their own).
+# A built binary (an executable file) is taken as it is.
+is_bin() { [ -f "$1" ] && [ -x "$1" ]; }
+variant=$1; base=$2; shift 2
 rounds=5
 if [ $# -gt 0 ] && [ "$1" != "--" ]; then rounds=$1; shift; fi
 [ "${1:-}" = "--" ] && shift
 args=("$@"); [ ${#args[@]} -gt 0 ] || args=(--beads 100000 --steps 200 --threads 1)
-work=${WORK:-target/experiments}
+work=${WORK:-target/compare}
 mkdir -p "$work"
 build() { # dir, commit, patch (or empty)
     local d=$work/$1
@@ -40,7 +44,16 @@ build() { # dir, commit, patch (or empty)
     (cd "$d" && cargo build --release --quiet)
     echo "$d/target/release/cedem"
 }
-a=$(build base "$base" ""); b=$(build variant "$commit" "$patch")
+if is_bin "$base"; then a=$(realpath "$base"); base=""
+else base=$(git rev-parse --verify "$base^{commit}"); a=$(build base "$base" ""); fi
+if is_bin "$variant"; then b=$(realpath "$variant")
+elif [ "$variant" = - ]; then
+    [ -n "$base" ] || { echo "VARIANT - needs a commit as BASE" >&2; exit 2; }
+    b=$(build variant "$base" "")
+elif [ -f "$variant" ]; then
+    [ -n "$base" ] || { echo "a patch needs a commit as BASE" >&2; exit 2; }
+    b=$(build variant "$base" "$(realpath "$variant")")
+else b=$(build variant "$(git rev-parse --verify "$variant^{commit}")" ""); fi
 if [ "${PAIRED:-0}" = 1 ]; then
     ratios=()
     for r in $(seq "$rounds"); do

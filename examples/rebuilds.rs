@@ -1,5 +1,5 @@
 //! What a neighbour-list rebuild costs, and what triggers it (docs/performance.md,
-//! Seventh session).
+//! Levers: the partial rebuild).
 //!
 //! ```text
 //! cargo run --release --example rebuilds -- cost [BEADS] [GROW_STEPS] [--stride S] [--resort]

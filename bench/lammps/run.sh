@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# cedem against LAMMPS (issue 4): exports the benchmark tissue, checks the forces of
+# cedem against LAMMPS (docs/performance.md, Figures): exports the benchmark tissue, checks the forces of
 # step 0 against LAMMPS's, and times both on the same tissue with the same physics
 # (pressure and friction off, k_A = 0: see bench/lammps/no-adhesion.toml).
 #

@@ -1,5 +1,5 @@
 /* The clock rate the machine gives one core, from a loop of dependent 1-cycle adds
-   (docs/performance.md, What bounds the speed). gcc -O1 clock.c -o clock && ./clock */
+   (docs/performance.md, What bounds a step). gcc -O1 clock.c -o clock && ./clock */
 #include <stdio.h>
 #include <time.h>
 int main(void) {

@@ -1,6 +1,6 @@
 /* Throughput of the 8-lane square root and division (zmm): eight independent chains
  * of each, timed with rdtsc (TSC ticks per instruction; the TSC runs at the nominal
- * clock). docs/performance.md, What bounds the speed. */
+ * clock). docs/performance.md, What bounds a step. */
 #include <immintrin.h>
 #include <stdio.h>
 #include <x86intrin.h>

@@ -1,7 +1,7 @@
 /* Throughput of the 4-lane square root and division (ymm, AVX2 machines) and of the
  * scalar ones: eight independent chains of each, timed with rdtsc (TSC ticks per
  * instruction; the TSC runs at the nominal clock). docs/performance.md, What bounds
- * the speed (Eighth session). */
+ * a step. */
 #include <immintrin.h>
 #include <stdio.h>
 #include <x86intrin.h>

@@ -2,7 +2,7 @@
  * assembled in a register (what cedem's `--fetch loads` does), from a 32 KiB array at
  * scattered indices, in TSC ticks per eight values. On CPUs whose microcode mitigates
  * Gather Data Sampling the gather costs several times the loads.
- * docs/performance.md, Sixth session. */
+ * docs/performance.md, Levers (plain loads where they beat the gathers). */
 #include <immintrin.h>
 #include <stdio.h>
 #include <x86intrin.h>

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Instructions per bead-step of `cedem bench`, counted by valgrind's cachegrind: a figure
 # that does not depend on the machine's load, for comparing two builds on a noisy machine
-# where timings scatter by ±15% (docs/performance.md, Ninth session).
+# where timings scatter by ±15% (docs/performance.md, How to measure).
 #
 #   bench/machine/instructions.sh [BIN ...]      (default: target/release/cedem)
 #   BEADS=10000 SCENARIO=bench/lammps/no-adhesion.toml bench/machine/instructions.sh a b

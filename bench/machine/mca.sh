@@ -4,7 +4,7 @@
 # (valgrind's callgrind), is fed to llvm-mca for Zen 3, which prints the cycles per pass
 # it predicts and the work of each floating-point pipe by instruction. On Zen 3 the square
 # roots, divisions and the lane-crossing shuffles (vperm2f128, vpermpd) share one pipe
-# (FP1 here): docs/performance.md, Tenth session.
+# (FP1 here): docs/performance.md, What bounds a step.
 #
 #   bench/machine/mca.sh [FUNCTION [RANK]] [BIN]
 #   bench/machine/mca.sh cedem::forces::four::chunk 2       # the sums' main path

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The size table of docs/performance.md (issue 4): `cedem bench` at 10^4 .. 10^7 beads,
+# The size table of docs/performance.md: `cedem bench` at 10^4 .. 10^7 beads,
 # 1 and 2 threads, medians of ROUNDS runs (one run at 10^7), the least-squares exponent
 # of the cost per step against N at 2 threads, the 2-thread / 1-thread ratio at 10^6
 # beads from alternating runs, and the peak RSS per bead.
