@@ -1,5 +1,5 @@
 //! The record of a run's file operations, for the crash-consistency test
-//! (`tests/reliability.rs`, `a_power_cut_after_any_file_operation_…`):
+//! (`tests/reliability/crashes.rs`, `a_power_cut_after_any_file_operation_…`):
 //! replaying every prefix of them gives each state that a power cut could
 //! leave behind when the writes reach the disk in the order they were made.
 //!
