@@ -1,4 +1,4 @@
-//! The analysis of issue 3 on small hand-made tissues with known answers:
+//! The analysis on small hand-made tissues with known answers:
 //! frames read back from a trajectory, areas and neighbour counts, the
 //! exponential tail fit, membrane crossings and interpenetration, maps of a
 //! tissue with a hole, filament and cluster shapes, the claims' verdicts

@@ -1,4 +1,4 @@
-//! The paper's claims (issue 3), each measured on frames of runs with a
+//! The paper's claims, each measured on frames of runs with a
 //! criterion fixed here, beside the claim, before any run is looked at.
 //! Nothing here knows the outcome: every verdict comes from the numbers.
 //!

@@ -1,4 +1,4 @@
-//! Analysis of finished runs (MODEL.md §8, issue 3): reading frames back
+//! Analysis of finished runs (MODEL.md §8): reading frames back
 //! from a run directory, distributions and the exponential fit of the force
 //! tail, maps, interpenetration regions, contact graphs, the shapes of the
 //! Fig. 2 colonies, and the paper's claims measured on runs.

@@ -86,7 +86,7 @@ impl TissueRuns {
 
     /// The integrity of each run over all its frames.
     pub fn integrity(&self) -> Result<Vec<Integrity>, String> {
-        self.records.iter().map(|r| Integrity::of(r)).collect()
+        self.records.iter().map(Integrity::of).collect()
     }
 }
 

@@ -47,10 +47,11 @@ impl Plot for PointsPlot {
             y0 = y0.min(y - e);
             y1 = y1.max(y + e);
         }
-        if !(x1 > x0) {
+        // Not strictly increasing, or NaN: a unit range.
+        if x1.partial_cmp(&x0) != Some(std::cmp::Ordering::Greater) {
             (x0, x1) = (0.0, 1.0);
         }
-        if !(y1 > y0) {
+        if y1.partial_cmp(&y0) != Some(std::cmp::Ordering::Greater) {
             y1 = y0 + 1.0;
         }
         let pad = 0.05 * (x1 - x0);
