@@ -14,7 +14,8 @@ same command again goes on where it stopped. Written into OUT:
 - ``study.csv``: one row per point and seed: each claim (1 holds, 0 does not,
   empty: cannot tell), ``clean`` (every run of the point without crossing
   membranes and opened bonds, docs/growth-study.md), the largest crossings per
-  cell and bond over the runs, and the deaths in the inclusion at both μ;
+  cell and bond over the runs, and the deaths in the inclusion at both μ, in
+  all and by type;
 - ``summary.csv`` and ``summary.md``: one row per point: for each claim the
   fraction of seeds on which it holds and the run is clean, the fraction of
   clean seeds, and the mean fraction of each claim's parts (its ✓ and ✗) that
@@ -113,6 +114,10 @@ def row(point, seed, d, code):
     r["bond_limit"] = min(i["bond_limit"] for i in j["integrity"])
     r["deaths_inclusion_mu0"] = runs.get("inclusion", {}).get("deaths")
     r["deaths_inclusion_mu20"] = runs.get("inclusion-friction", {}).get("deaths")
+    for run, mu in (("inclusion", "mu0"), ("inclusion-friction", "mu20")):
+        by_type = dict(runs.get(run, {}).get("deaths_by_type", []))
+        for t in ("soft", "stiff"):
+            r[f"deaths_{t}_inclusion_{mu}"] = by_type.get(t, 0)
     m = {c["id"]: c["measured"] for c in j["claims"]}
     r["measured_1"] = m.get("1", "")
     r["measured_2"] = m.get("2", "")

@@ -746,7 +746,7 @@ fn figures_smoke() {
         (5, "ab"),
         (6, "abcdefgh"),
         (7, "ab"),
-        (8, "abcde"),
+        (8, "abcdef"),
         (9, "ab"),
     ] {
         for l in letters.chars() {
@@ -779,7 +779,7 @@ fn figures_smoke() {
         .lines()
         .filter(|l| l.starts_with("| `runs/") && l.contains("| yes |"))
         .count();
-    assert_eq!(reused, 10, "{again}");
+    assert_eq!(reused, 11, "{again}");
     assert!(again.contains("## Topology of the proliferating monolayer"));
     assert!(again.contains("## Phase diagram of vein formation"));
     let grid = std::fs::read_to_string(dir.join("fig9.csv")).unwrap();
@@ -817,4 +817,46 @@ fn model_md_overrides_restore_the_calibration_of_model_md() {
             );
         }
     }
+}
+
+/// Cells removed between frames are counted by type: a cell gone from the
+/// last frame that mothered no cell was removed; a mother whose daughters
+/// are there divided.
+#[test]
+fn removed_cells_are_counted_by_type_and_mothers_are_not() {
+    let dir = temp_dir("removed");
+    let s = Scenario::default();
+    let m = Model::from_scenario(&s);
+    // Frame 0: A (type 0, id 0), B (type 1, id 1), M (type 0, id 2).
+    let mut first = Tissue::default();
+    for (k, c) in [(0, 2.0), (1, 4.0), (0, 6.0)] {
+        add(&mut first, k, &square(DVec2::new(c, 3.0), 0.4, 6));
+    }
+    // Frame 1: A, and M's two daughters; B is gone.
+    let mut second = Tissue::default();
+    add(&mut second, 0, &square(DVec2::new(2.0, 3.0), 0.4, 6));
+    second.next_id = 3;
+    for y in [2.5, 3.5] {
+        let cell = second.new_cell(0, 1, Some(2), Some(2));
+        second.push_cell(
+            cell,
+            &square(DVec2::new(6.0, y), 0.2, 6),
+            &[DVec2::ZERO; 24],
+        );
+    }
+    second.time = 0.1;
+    second.step = 1000;
+    std::fs::write(
+        dir.join("scenario.toml"),
+        cedem::output::tables::scenario_toml(&s).unwrap(),
+    )
+    .unwrap();
+    let mut traj = cedem::output::gsd::Trajectory::create(&dir.join("trajectory.gsd"), &m).unwrap();
+    for t in [&first, &second] {
+        traj.append(t, &m, &measure::measure(t, &m, 0.05)).unwrap();
+    }
+    traj.close().unwrap();
+    let run = RunData::open(&dir).unwrap();
+    assert_eq!(run.removed_by_type().unwrap(), [0, 1]);
+    std::fs::remove_dir_all(&dir).unwrap();
 }

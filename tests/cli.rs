@@ -39,6 +39,7 @@ const REQUIRED: [&str; 9] = [
     "scenarios/inclusion.toml",
     "scenarios/inclusion-friction.toml",
     "scenarios/monolayer.toml",
+    "scenarios/monolayer-long-axis.toml",
 ];
 
 #[test]

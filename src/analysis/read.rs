@@ -287,6 +287,43 @@ impl RunData {
         Ok(out)
     }
 
+    /// The cells removed (by death) in the trajectory, counted by type
+    /// index: cells seen in some frame, absent from the last, and the mother
+    /// of no cell of any frame. A cell born and removed between two frames
+    /// is not seen.
+    pub fn removed_by_type(&self) -> Result<Vec<u64>, String> {
+        let n = self.n_frames();
+        let mut kind: HashMap<u64, u32> = HashMap::new();
+        let mut mothers = std::collections::HashSet::new();
+        for f in 0..n {
+            let ids: Vec<u64> = self.scalars(f, "log/cells/id")?;
+            let types: Vec<u32> = self.scalars(f, "log/cells/type_id")?;
+            let parents: Vec<i64> = self.scalars(f, "log/cells/parent")?;
+            for ((id, t), p) in ids.into_iter().zip(types).zip(parents) {
+                kind.entry(id).or_insert(t);
+                if p >= 0 {
+                    mothers.insert(p as u64);
+                }
+            }
+        }
+        let last: std::collections::HashSet<u64> = if n == 0 {
+            Default::default()
+        } else {
+            self.scalars::<u64>(n - 1, "log/cells/id")?
+                .into_iter()
+                .collect()
+        };
+        let mut out = vec![0; self.model.types.len()];
+        for (id, t) in kind {
+            if !last.contains(&id) && !mothers.contains(&id) {
+                if let Some(k) = out.get_mut(t as usize) {
+                    *k += 1;
+                }
+            }
+        }
+        Ok(out)
+    }
+
     /// The normal of each division seen in the trajectory: for every mother
     /// id whose two daughters both appear in a frame, the separation of the
     /// daughters' centroids (minimum image) in the first frame that holds

@@ -20,8 +20,14 @@ pub(super) type Figure = (String, String);
 
 /// Fig. 8 from the monolayer run: the snapshot of its last frame, its
 /// polygon distribution beside epithelia's, Lewis's law, Aboav–Weaire and
-/// the exchanges per frame; returns the figures and the report's section.
-pub(super) fn monolayer(opts: &FigureOptions, l: &Loaded) -> Result<(Vec<Figure>, String), String> {
+/// the exchanges per frame, and (8f) its polygon distribution beside that
+/// of the monolayer dividing across the long axis (`long`) and epithelia's;
+/// returns the figures and the report's section.
+pub(super) fn monolayer(
+    opts: &FigureOptions,
+    l: &Loaded,
+    long: &Loaded,
+) -> Result<(Vec<Figure>, String), String> {
     let out = &opts.out;
     let mut figs = Vec::new();
     plot::save(
@@ -65,12 +71,74 @@ pub(super) fn monolayer(opts: &FigureOptions, l: &Loaded) -> Result<(Vec<Figure>
         "Fig. 8e) neighbour exchanges (T1 transitions) and divisions between consecutive frames."
             .into(),
     ));
-    Ok((figs, topology_section(&t, &ex, l)))
+    let t_long = topology::topology(&long.at.frame, |_| true);
+    plot::save(&rules_plot(&t, &t_long), &out.join("fig8f"))?;
+    figs.push((
+        "fig8f".into(),
+        format!(
+            "Fig. 8f) fractions of cells by number of sides with random division lines \
+             (`monolayer`) and across the long axis with a 10° jitter (`monolayer-long-axis`, \
+             seed {}, {}), beside epithelia; bars: counting errors.",
+            long.run.scenario.run.seed, long.note
+        ),
+    ));
+    Ok((figs, topology_section(&t, &t_long, &ex, l, long)))
 }
 
-/// The report's section on the monolayer's topology.
-fn topology_section(t: &topology::Topology, ex: &serde_json::Value, l: &Loaded) -> String {
-    let f = topology::fractions(&t.polygons);
+/// The polygon fractions of the two division rules beside epithelia's.
+fn rules_plot(random: &topology::Topology, long: &topology::Topology) -> PointsPlot {
+    let series = |t: &topology::Topology, shift: f64| -> Vec<(f64, f64, f64)> {
+        topology::fractions(&t.polygons)
+            .into_iter()
+            .filter(|p| p.1 > 0.0)
+            .map(|(n, x, e)| (f64::from(n) + shift, x, e))
+            .collect()
+    };
+    let label = |what: &str, t: &topology::Topology| {
+        format!(
+            "{what} ({} cells, mean {:.2})",
+            t.polygons.iter().sum::<u64>(),
+            t.mean_sides
+        )
+    };
+    PointsPlot {
+        title: "Fig. 8f: polygon classes by division rule".into(),
+        x_label: "sides n".into(),
+        y_label: "fraction of cells".into(),
+        series: vec![
+            PointSeries {
+                label: label("random lines", random),
+                colour: [31, 95, 214],
+                points: series(random, -0.12),
+                line: false,
+            },
+            PointSeries {
+                label: label("long axis (Hertwig)", long),
+                colour: [44, 160, 44],
+                points: series(long, 0.0),
+                line: false,
+            },
+            PointSeries {
+                label: "epithelia (Gibson et al. 2006)".into(),
+                colour: [90, 90, 90],
+                points: EPITHELIA
+                    .iter()
+                    .map(|&(n, x)| (f64::from(n) + 0.12, x, 0.0))
+                    .collect(),
+                line: false,
+            },
+        ],
+    }
+}
+
+/// The report's section on the monolayer's topology, both division rules.
+fn topology_section(
+    t: &topology::Topology,
+    t_long: &topology::Topology,
+    ex: &serde_json::Value,
+    l: &Loaded,
+    long: &Loaded,
+) -> String {
     let mut s = String::new();
     writeln!(
         s,
@@ -79,38 +147,48 @@ fn topology_section(t: &topology::Topology, ex: &serde_json::Value, l: &Loaded) 
     .unwrap();
     writeln!(
         s,
-        "`runs/monolayer` at t = {} ({} cells, coverage {}): sides as in docs/analysis.md. \
-         Euler's theorem gives a mean of 6 sides to a tessellation with three-fold corners; \
-         epithelia are from Gibson et al., Nature 2006.\n",
+        "`runs/monolayer` (random division lines) at t = {} ({} cells, coverage {}) and \
+         `runs/monolayer-long-axis` (across the long axis, 10° jitter) at t = {} ({} cells, \
+         coverage {}): sides as in docs/analysis.md. Euler's theorem gives a mean of 6 sides \
+         to a tessellation with three-fold corners; epithelia are from Gibson et al., Nature \
+         2006. Distance: total variation distance to epithelia.\n",
         num(l.at.frame.time),
         l.at.frame.cells.len(),
-        num(l.at.frame.coverage)
+        num(l.at.frame.coverage),
+        num(long.at.frame.time),
+        long.at.frame.cells.len(),
+        num(long.at.frame.coverage)
     )
     .unwrap();
     writeln!(
         s,
-        "| sides | 4 | 5 | 6 | 7 | 8 |\n|---|---|---|---|---|---|"
+        "| sides | 4 | 5 | 6 | 7 | 8 | mean | distance |\n|---|---|---|---|---|---|---|---|"
     )
     .unwrap();
-    let cell = |n: usize| {
-        f.get(n).map_or("0".to_string(), |&(_, x, e)| {
-            format!("{:.1} ± {:.1}%", 100.0 * x, 100.0 * e)
-        })
-    };
-    writeln!(
-        s,
-        "| monolayer | {} | {} | {} | {} | {} |",
-        cell(4),
-        cell(5),
-        cell(6),
-        cell(7),
-        cell(8)
-    )
-    .unwrap();
+    for (name, t) in [("random lines", t), ("long axis", t_long)] {
+        let f = topology::fractions(&t.polygons);
+        let cell = |n: usize| {
+            f.get(n).map_or("0".to_string(), |&(_, x, e)| {
+                format!("{:.1} ± {:.1}%", 100.0 * x, 100.0 * e)
+            })
+        };
+        writeln!(
+            s,
+            "| {name} | {} | {} | {} | {} | {} | {} | {} |",
+            cell(4),
+            cell(5),
+            cell(6),
+            cell(7),
+            cell(8),
+            num(t.mean_sides),
+            num(topology::distance_to_epithelia(&t.polygons))
+        )
+        .unwrap();
+    }
     let e = |n: u32| EPITHELIA.iter().find(|p| p.0 == n).map_or(0.0, |p| p.1);
     writeln!(
         s,
-        "| epithelia | {:.0}% | {:.0}% | {:.0}% | {:.0}% | {:.0}% |\n",
+        "| epithelia | {:.0}% | {:.0}% | {:.0}% | {:.0}% | {:.0}% | 6 | 0 |\n",
         100.0 * e(4),
         100.0 * e(5),
         100.0 * e(6),
@@ -118,6 +196,24 @@ fn topology_section(t: &topology::Topology, ex: &serde_json::Value, l: &Loaded) 
         100.0 * e(8)
     )
     .unwrap();
+    let (lewis, aboav) = fit_text(t);
+    let (lewis_long, aboav_long) = fit_text(t_long);
+    writeln!(
+        s,
+        "Random lines: variance μ2 = {}; Lewis's law {lewis}; Aboav–Weaire {aboav}; over the \
+         run {} neighbour exchanges and {} divisions. Long axis: μ2 = {}; Lewis's law \
+         {lewis_long}; Aboav–Weaire {aboav_long}.",
+        num(t.variance),
+        ex["t1"],
+        ex["divisions"],
+        num(t_long.variance)
+    )
+    .unwrap();
+    s
+}
+
+/// Lewis's and Aboav–Weaire's fits in words.
+fn fit_text(t: &topology::Topology) -> (String, String) {
     let lewis = t.lewis_fit.map_or("–".to_string(), |l| {
         format!(
             "A_n/Ā = {:.3} n {:+.3} (R² {:.2})",
@@ -128,18 +224,7 @@ fn topology_section(t: &topology::Topology, ex: &serde_json::Value, l: &Loaded) 
         (Some(a), Some(l)) => format!("a = {a:.2} (R² of n·m(n) {:.2})", l.r2),
         _ => "–".into(),
     };
-    writeln!(
-        s,
-        "Mean sides {} (variance μ2 = {}); total variation distance to epithelia {}; Lewis's law \
-         {lewis}; Aboav–Weaire {aboav}; over the run {} neighbour exchanges and {} divisions.",
-        num(t.mean_sides),
-        num(t.variance),
-        num(topology::distance_to_epithelia(&t.polygons)),
-        ex["t1"],
-        ex["divisions"]
-    )
-    .unwrap();
-    s
+    (lewis, aboav)
 }
 
 /// The grid of the phase diagram: the soft type's stiffness over the stiff

@@ -91,7 +91,7 @@ pub struct RunSpec {
 }
 
 /// The runs behind the figures.
-pub const RUNS: [RunSpec; 10] = [
+pub const RUNS: [RunSpec; 11] = [
     RunSpec {
         name: "filament-parallel",
         file: "filament-parallel.toml",
@@ -149,6 +149,12 @@ pub const RUNS: [RunSpec; 10] = [
     RunSpec {
         name: "monolayer",
         file: "monolayer.toml",
+        stiff_soft: false,
+        ten_cycles: false,
+    },
+    RunSpec {
+        name: "monolayer-long-axis",
+        file: "monolayer-long-axis.toml",
         stiff_soft: false,
         ten_cycles: false,
     },
@@ -792,7 +798,8 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
     // Beyond the paper: the monolayer's topology (Fig. 8) and the phase
     // diagram of vein formation (Fig. 9).
     let mono = load_run(rec("monolayer"), false)?;
-    let (f8, mut beyond_md) = beyond::monolayer(opts, &mono)?;
+    let long = load_run(rec("monolayer-long-axis"), false)?;
+    let (f8, mut beyond_md) = beyond::monolayer(opts, &mono, &long)?;
     let (f9, s9) = beyond::phase_diagram(opts)?;
     beyond_md.push_str(&s9);
     for (name, caption) in f8.into_iter().chain(f9) {

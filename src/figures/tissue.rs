@@ -108,6 +108,9 @@ pub struct Integrity {
     pub coverage: f64,
     /// Cells removed by death in the run.
     pub deaths: u64,
+    /// Those cells by type, `(type name, count)`, from the trajectory's
+    /// frames (empty when none died).
+    pub deaths_by_type: Vec<(String, u64)>,
     /// Crossings under [`CROSSINGS_PER_CELL`] per cell and no bond longer
     /// than `2 r_R` at every frame.
     pub clean: bool,
@@ -157,8 +160,21 @@ impl Integrity {
         let deaths = super::read_summary(dir)
             .and_then(|s| s["deaths"].as_u64())
             .unwrap_or(0);
+        let deaths_by_type = if deaths == 0 {
+            Vec::new()
+        } else {
+            let data = crate::analysis::read::RunData::open(dir)?;
+            let counts = data.removed_by_type()?;
+            data.model
+                .types
+                .iter()
+                .zip(counts)
+                .map(|(t, k)| (t.name.clone(), k))
+                .collect()
+        };
         Ok(Integrity {
             run: run.to_string(),
+            deaths_by_type,
             crossings_per_cell: per_cell,
             max_bond,
             bond_limit,
@@ -208,6 +224,20 @@ pub fn claims_only(opts: &FigureOptions) -> Result<PathBuf, String> {
     Ok(path)
 }
 
+/// A run's deaths, with those by type when there are any: `27 (stiff 14,
+/// soft 13)`.
+fn deaths_text(i: &Integrity) -> String {
+    if i.deaths_by_type.is_empty() {
+        return i.deaths.to_string();
+    }
+    let by: Vec<String> = i
+        .deaths_by_type
+        .iter()
+        .map(|(t, k)| format!("{t} {k}"))
+        .collect();
+    format!("{} ({})", i.deaths, by.join(", "))
+}
+
 /// The integrity of the runs as a Markdown table.
 pub(super) fn integrity_table(rows: &[Integrity]) -> String {
     let mut s = String::from(
@@ -221,7 +251,7 @@ pub(super) fn integrity_table(rows: &[Integrity]) -> String {
             claims::num(i.max_bond),
             claims::num(i.bond_limit),
             claims::num(i.coverage),
-            i.deaths,
+            deaths_text(i),
             if i.clean { "yes" } else { "**no**" }
         ));
     }
