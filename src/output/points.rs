@@ -55,7 +55,8 @@ impl Plot for PointsPlot {
             y1 = y0 + 1.0;
         }
         let pad = 0.05 * (x1 - x0);
-        let ypad = 0.08 * (y1 - y0);
+        // Headroom above the data for the legend (upper right).
+        let ypad = 0.3 * (y1 - y0);
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, (FAMILY, 20))
             .margin(14)
