@@ -29,7 +29,7 @@ fn scenarios() -> Vec<PathBuf> {
     v
 }
 
-const REQUIRED: [&str; 9] = [
+const REQUIRED: [&str; 10] = [
     "scenarios/filament-parallel.toml",
     "scenarios/filament-accelerating.toml",
     "scenarios/clusters-perpendicular.toml",
