@@ -163,6 +163,12 @@ fn without_tests(code: &str) -> String {
                     break;
                 }
                 '{' => depth += 1,
+                // The block around an attributed item that has no body of
+                // its own (a field, an expression) closes: the item ends.
+                '}' if depth == 0 => {
+                    end = j;
+                    break;
+                }
                 '}' => {
                     depth -= 1;
                     if depth == 0 {
