@@ -42,9 +42,12 @@ fn scratch(name: &str) -> PathBuf {
 
 /// `[set]` of the small sweep: eight cells of the mixture in a 6×6 box for
 /// t = 0.05 (they grow and divide), a frame and a checkpoint every 0.01.
-const SET: [(&str, &str); 5] = [
+const SET: [(&str, &str); 6] = [
     ("run.duration", "0.05"),
     ("initial.count", "8"),
+    // Near the division area: the cells touch and divide within the run
+    // whatever the scenario file's calibration.
+    ("initial.area", "0.95"),
     ("domain.size", "[6, 6]"),
     ("run.output_interval", "0.01"),
     ("run.checkpoint_interval", "0.01"),
