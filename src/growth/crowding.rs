@@ -43,13 +43,15 @@ pub struct Crowding {
 }
 
 impl Crowding {
-    /// The factor of `P` at age `age` for a ring of perimeter `perimeter`
-    /// whose bonds at rest add up to `rest_perimeter`.
-    pub fn factor(&self, age: f64, perimeter: f64, rest_perimeter: f64) -> f64 {
+    /// The factor of `P` at age `age` for a ring whose `perimeters()` are
+    /// its perimeter and the sum of its bonds' rest lengths; a young cell's
+    /// factor needs neither, and `perimeters` is not called for it.
+    pub fn factor(&self, age: f64, perimeters: impl FnOnce() -> (f64, f64)) -> f64 {
         let q = self.youth.factor(age);
         if q == 1.0 {
             return 1.0;
         }
+        let (perimeter, rest_perimeter) = perimeters();
         let strain = (perimeter / rest_perimeter - 1.0).max(0.0);
         let mature = (self.floor + self.stretch.gain * strain).min(self.stretch.max_factor);
         q + (1.0 - q) * mature
@@ -75,29 +77,34 @@ mod tests {
 
     #[test]
     fn young_cells_push_with_p_whatever_their_shape() {
+        // Their shape is not even looked at.
+        assert_eq!(
+            C.factor(0.1, || unreachable!("a young cell's perimeter")),
+            1.0
+        );
         for l in [2.0, 3.0, 4.0, 9.0] {
-            assert_eq!(C.factor(0.1, l, 3.0), 1.0);
-            assert_eq!(C.factor(0.2, l, 3.0), 1.0);
+            assert_eq!(C.factor(0.1, || (l, 3.0)), 1.0);
+            assert_eq!(C.factor(0.2, || (l, 3.0)), 1.0);
         }
     }
 
     #[test]
     fn mature_cells_push_with_their_stretch() {
         // At or below the rest perimeter: the floor.
-        assert_eq!(C.factor(1.0, 3.0, 3.0), 0.5);
-        assert_eq!(C.factor(1.0, 2.5, 3.0), 0.5);
+        assert_eq!(C.factor(1.0, || (3.0, 3.0)), 0.5);
+        assert_eq!(C.factor(1.0, || (2.5, 3.0)), 0.5);
         // 10% strain: 0.5 + 2 · 0.1.
-        assert!((C.factor(1.0, 3.3, 3.0) - 0.7).abs() < 1e-12);
+        assert!((C.factor(1.0, || (3.3, 3.0)) - 0.7).abs() < 1e-12);
         // Capped.
-        assert_eq!(C.factor(1.0, 6.0, 3.0), 1.5);
+        assert_eq!(C.factor(1.0, || (6.0, 3.0)), 1.5);
     }
 
     #[test]
     fn the_fade_blends_youth_into_the_mature_response() {
         // Half-way down the ramp (q = 1/2), at rest: (1 + 0.5) / 2.
-        assert!((C.factor(0.25, 3.0, 3.0) - 0.75).abs() < 1e-12);
+        assert!((C.factor(0.25, || (3.0, 3.0)) - 0.75).abs() < 1e-12);
         // Continuous at both ends of the ramp.
-        assert!((C.factor(0.2 + 1e-9, 3.0, 3.0) - 1.0).abs() < 1e-6);
-        assert!((C.factor(0.3 - 1e-9, 3.3, 3.0) - 0.7).abs() < 1e-6);
+        assert!((C.factor(0.2 + 1e-9, || (3.0, 3.0)) - 1.0).abs() < 1e-6);
+        assert!((C.factor(0.3 - 1e-9, || (3.3, 3.0)) - 0.7).abs() < 1e-6);
     }
 }

@@ -38,16 +38,9 @@ impl GrowthLaw {
                 s.factor(perimeter, rest)
             }
             GrowthLaw::Osmotic(o) => o.factor(tissue.area(c)),
-            GrowthLaw::Crowding(w) => {
-                let age = tissue.time - tissue.cells[c].birth_time;
-                // A young cell pushes with `P` whatever its shape: no
-                // perimeter to take.
-                if w.youth.factor(age) == 1.0 {
-                    return 1.0;
-                }
-                let (perimeter, rest) = perimeters(tissue, model, c);
-                w.factor(age, perimeter, rest)
-            }
+            GrowthLaw::Crowding(w) => w.factor(tissue.time - tissue.cells[c].birth_time, || {
+                perimeters(tissue, model, c)
+            }),
         }
     }
 }
