@@ -501,6 +501,9 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
     if let Some(c) = &constant {
         records.extend(c.records.iter().cloned());
     }
+    // The phase diagram's runs (Fig. 9), with the others, before the wall
+    // time of the runs is read.
+    let (f9, s9) = beyond::phase_diagram(opts)?;
     let sim_wall = started.elapsed().as_secs_f64();
     let rec = |name: &str| {
         records
@@ -800,7 +803,6 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
     let mono = load_run(rec("monolayer"), false)?;
     let long = load_run(rec("monolayer-long-axis"), false)?;
     let (f8, mut beyond_md) = beyond::monolayer(opts, &mono, &long)?;
-    let (f9, s9) = beyond::phase_diagram(opts)?;
     beyond_md.push_str(&s9);
     for (name, caption) in f8.into_iter().chain(f9) {
         figs.push(Written { name, caption });
