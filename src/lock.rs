@@ -12,7 +12,7 @@
 //! the directory.
 
 use std::fs::{File, OpenOptions, TryLockError};
-use std::io::{Read, Write};
+use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
 
 /// The lock file in a run directory.
@@ -34,6 +34,26 @@ impl DirLock {
     pub fn path(&self) -> &Path {
         &self.path
     }
+}
+
+/// Opens the lock file `path` for reading and writing, creating it, never
+/// truncating it (its holder's text stays readable until a new holder
+/// writes its own). Also the primitive of the sweep's locks
+/// (`sweep::lock`).
+pub(crate) fn open(path: &Path) -> std::io::Result<File> {
+    OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+}
+
+/// Replaces the text of a lock file just taken with `text` (who holds it).
+pub(crate) fn stamp(file: &mut File, text: &str) -> std::io::Result<()> {
+    file.set_len(0)
+        .and_then(|()| file.rewind())
+        .and_then(|()| file.write_all(text.as_bytes()))
 }
 
 /// The refusal for `dir`, whose lock file `path` is held by the process
@@ -75,13 +95,8 @@ pub fn holder(dir: &Path) -> Option<String> {
 /// file system cannot lock at all, warns and goes on without a lock.
 pub fn lock(dir: &Path) -> Result<DirLock, String> {
     let path = dir.join(FILE_NAME);
-    let mut file = OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(&path)
-        .map_err(|e| format!("cannot create the lock file {}: {e}", path.display()))?;
+    let mut file =
+        open(&path).map_err(|e| format!("cannot create the lock file {}: {e}", path.display()))?;
     match file.try_lock() {
         Ok(()) => {}
         Err(TryLockError::WouldBlock) => return Err(held(dir, &path, &file)),
@@ -98,9 +113,7 @@ pub fn lock(dir: &Path) -> Result<DirLock, String> {
     let text = format!("{}\n{}\n", std::process::id(), command.join(" "));
     // Who holds it is for messages only: a failure to say so is no reason
     // to stop the run.
-    let _ = file
-        .set_len(0)
-        .and_then(|()| file.write_all(text.as_bytes()));
+    let _ = stamp(&mut file, &text);
     crate::output::oplog::mark();
     Ok(DirLock {
         _file: Some(file),

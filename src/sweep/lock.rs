@@ -4,8 +4,8 @@
 //! system (`flock`), released when the holder exits, however it exits
 //! (`kill -9` included): a lock file left on disk holds nothing.
 
-use std::fs::{File, OpenOptions, TryLockError};
-use std::io::{Read as _, Seek as _, Write as _};
+use std::fs::{File, TryLockError};
+use std::io::Read as _;
 use std::path::{Path, PathBuf};
 
 /// A held lock; dropping it releases the lock.
@@ -17,21 +17,13 @@ pub struct Lock {
 }
 
 fn open(path: &Path) -> Result<File, String> {
-    OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(path)
+    crate::lock::open(path)
         .map_err(|e| format!("cannot open the lock file {}: {e}", path.display()))
 }
 
 /// Writes this process's id into the lock file just taken.
 fn stamp(mut file: File, path: &Path) -> Result<Lock, String> {
-    let id = std::process::id().to_string();
-    file.set_len(0)
-        .and_then(|()| file.rewind())
-        .and_then(|()| file.write_all(id.as_bytes()))
+    crate::lock::stamp(&mut file, &std::process::id().to_string())
         .map_err(|e| format!("cannot write the lock file {}: {e}", path.display()))?;
     Ok(Lock {
         _file: file,
