@@ -315,10 +315,11 @@ impl RunData {
         };
         let mut out = vec![0; self.model.types.len()];
         for (id, t) in kind {
-            if !last.contains(&id) && !mothers.contains(&id) {
-                if let Some(k) = out.get_mut(t as usize) {
-                    *k += 1;
-                }
+            if !last.contains(&id)
+                && !mothers.contains(&id)
+                && let Some(k) = out.get_mut(t as usize)
+            {
+                *k += 1;
             }
         }
         Ok(out)
