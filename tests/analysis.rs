@@ -507,6 +507,7 @@ fn frame(cells: &[(u16, f64, f64, f64)], coverage: f64) -> Frame {
         pair_forces: Vec::new(),
         max_bond: 0.1,
         sides: vec![Vec::new(); cells.len()],
+        interfaces: vec![Vec::new(); cells.len()],
     }
 }
 

@@ -18,6 +18,7 @@
 //! | `force_map.*` | mean `F_c` per bin, Gaussian-smoothed; voids black; stiff centroids white |
 //! | `snapshot.*` | the tissue, interpenetration regions light purple, crossing points purple |
 //! | `crossings.csv` | crossing membrane segments: cells and point |
+//! | `interfaces.csv` | interface loads by pair of types: load per unit length of interface and interface length per cell ([`super::interfaces`]) |
 //! | `analysis.json` | the frame's numbers: counts, means, coverage, fits, overlap area |
 //!
 //! `*` is `.png`, `.svg` and `.csv` (`snapshot` has no CSV: its numbers are
@@ -493,6 +494,26 @@ pub fn analyze(dir: &Path, out: &Path, opts: &AnalyzeOptions) -> Result<serde_js
         .unwrap();
     }
     write_atomic(&out.join("crossings.csv"), csv.as_bytes())?;
+    let loads = super::interfaces::by_type_pair(frame, model.types.len());
+    write_atomic(
+        &out.join("interfaces.csv"),
+        super::interfaces::csv(&loads, model).as_bytes(),
+    )?;
+    let loads_json: Vec<serde_json::Value> = loads
+        .iter()
+        .map(|r| {
+            let nan = |x: f64| if x.is_nan() { json!(null) } else { json!(x) };
+            json!({
+                "on": model.types[r.on as usize].name,
+                "from": model.types[r.from as usize].name,
+                "interfaces": r.interfaces,
+                "length": r.length,
+                "load": r.load,
+                "load_per_length": nan(r.per_length()),
+                "length_per_cell": nan(r.length_per_cell()),
+            })
+        })
+        .collect();
 
     let mut types = serde_json::Map::new();
     for (t, ty) in model.types.iter().enumerate() {
@@ -533,6 +554,7 @@ pub fn analyze(dir: &Path, out: &Path, opts: &AnalyzeOptions) -> Result<serde_js
         "topology": topology,
         "exchanges": exchanges,
         "force_fits": fits_json,
+        "interfaces": loads_json,
         "map": { "bin": bin, "nx": smap.grid.nx, "ny": smap.grid.ny, "voids": smap.voids(), "smoothing_sigma_bins": opts.smooth_sigma },
     });
     write_atomic(

@@ -274,7 +274,33 @@ pub fn claim2(m: Measured) -> Claim {
         "(note: of the {} cells with the top-10% F_c, {top_st} are stiff)",
         top.len()
     ));
+    let loads = super::interfaces::by_type_pair(m.frame, m.model.types.len());
+    if !loads.is_empty() {
+        p.info(format!(
+            "(note: interface loads, on←from: {})",
+            describe_loads(&loads, m.model)
+        ));
+    }
     claim("2", statement, criterion, &p, m.tag())
+}
+
+/// Interface loads in words, for a report: for each pair of types, the load
+/// per unit length and the interface length per cell, joined by "; ".
+fn describe_loads(table: &[super::interfaces::TypePairLoad], model: &Model) -> String {
+    let name = |t: u16| model.types[t as usize].name.as_str();
+    table
+        .iter()
+        .map(|r| {
+            format!(
+                "{on}←{} {} per unit length over {} per {on} cell",
+                name(r.from),
+                num(r.per_length()),
+                num(r.length_per_cell()),
+                on = name(r.on),
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// Claim 3: after 10 division cycles, μ = 20 gives fewer cells and a more

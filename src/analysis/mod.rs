@@ -1,7 +1,8 @@
 //! Analysis of finished runs (MODEL.md §8): reading frames back
 //! from a run directory, distributions and the exponential fit of the force
 //! tail, maps, interpenetration regions, contact graphs, the shapes of the
-//! Fig. 2 colonies, and the paper's claims measured on runs.
+//! Fig. 2 colonies, the interface loads by pair of types, and the paper's
+//! claims measured on runs.
 //!
 //! Every function here works on a rebuilt [`Tissue`](crate::tissue::Tissue)
 //! and its [`Frame`](crate::measure::Frame) of measures, so the same code
@@ -13,6 +14,7 @@ pub mod claims;
 pub mod contacts;
 pub mod dist;
 pub mod epithelia;
+pub mod interfaces;
 pub mod maps;
 pub mod overlap;
 pub mod read;

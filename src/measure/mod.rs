@@ -84,6 +84,26 @@ pub struct Frame {
     pub max_bond: f64,
     /// For each cell, the cells it shares a side with ([`sides`]), sorted.
     pub sides: Vec<Vec<u32>>,
+    /// For each cell, its interfaces with the other cells: every cell it
+    /// shares a boundary with or is in contact with, sorted by cell index.
+    pub interfaces: Vec<Vec<Interface>>,
+}
+
+/// The interface of a cell with one other cell: how long it is and how much
+/// of the cell's contact force `F_c` comes from across it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interface {
+    /// Cell index of the other cell.
+    pub other: u32,
+    /// Length of the boundary between the two cells' regions within `r_c`
+    /// of both membranes ([`sides::boundaries`]; a side when at least
+    /// `r_R / 2`) [length]; 0 for cells in contact at a point only.
+    pub length: f64,
+    /// Load: sum over this cell's beads of the magnitude of the conservative
+    /// contact force (repulsion and adhesion) from the other cell's beads
+    /// [force]. Summed over a cell's interfaces it is `F_c` without
+    /// friction (exactly, where each bead touches one other cell).
+    pub load: f64,
 }
 
 impl Frame {
@@ -120,13 +140,13 @@ pub fn measure(tissue: &Tissue, model: &Model, coverage_resolution: f64) -> Fram
     );
 
     // Contact pairs and pair forces, per cell, gathered in a fixed order.
-    // Per cell: its neighbour cells and the pair force from each.
-    type Contacts = (Vec<u32>, Vec<(u32, DVec2)>);
+    // Per cell: its neighbour cells and the pair force and load from each.
+    type Contacts = (Vec<u32>, Vec<(u32, DVec2, f64)>);
     let per_cell: Vec<Contacts> = (0..nc)
         .into_par_iter()
         .map(|c| {
             let mut nb: Vec<u32> = Vec::new();
-            let mut forces: Vec<(u32, DVec2)> = Vec::new();
+            let mut forces: Vec<(u32, DVec2, f64)> = Vec::new();
             for i in tissue.rings[c].clone() {
                 let i = i as usize;
                 for &j in nl.of(i) {
@@ -143,13 +163,19 @@ pub fn measure(tissue: &Tissue, model: &Model, coverage_resolution: f64) -> Fram
             // law summed per pair (friction acts per bead along its own
             // tangent and is not split by pair).
             for &cj in &nb {
-                forces.push((cj, pair_force(tissue, model, c, cj as usize, &nl)));
+                let (f, load) = pair_force(tissue, model, c, cj as usize, &nl);
+                forces.push((cj, f, load));
             }
             (nb, forces)
         })
         .collect();
 
-    let side_lists = sides::sides(tissue, model, sides::SideRule::for_model(model));
+    let rule = sides::SideRule::for_model(model);
+    let bounds = sides::boundaries(tissue, model, rule);
+    let side_lists = sides::sides_of(&bounds, rule);
+    let interfaces: Vec<Vec<Interface>> = (0..nc)
+        .map(|c| interfaces_of(&bounds[c], &per_cell[c].1))
+        .collect();
     let cells: Vec<CellMeasure> = (0..nc)
         .into_par_iter()
         .map(|c| {
@@ -190,7 +216,7 @@ pub fn measure(tissue: &Tissue, model: &Model, coverage_resolution: f64) -> Fram
 
     let mut pair_forces = Vec::new();
     for (c, (_, f)) in per_cell.iter().enumerate() {
-        for &(cj, v) in f {
+        for &(cj, v, _) in f {
             if (c as u32) < cj {
                 pair_forces.push((c as u32, cj, v));
             }
@@ -208,11 +234,46 @@ pub fn measure(tissue: &Tissue, model: &Model, coverage_resolution: f64) -> Fram
         pair_forces,
         max_bond,
         sides: side_lists,
+        interfaces,
     }
 }
 
-/// Conservative contact force on cell `a`'s beads from cell `b`'s beads.
-fn pair_force(tissue: &Tissue, model: &Model, a: usize, b: usize, nl: &NeighbourList) -> DVec2 {
+/// A cell's interfaces from its boundaries (cell, length) and its contact
+/// pairs (cell, force, load), both sorted by cell: their union.
+fn interfaces_of(bounds: &[(u32, f64)], pairs: &[(u32, DVec2, f64)]) -> Vec<Interface> {
+    let mut out: Vec<Interface> = bounds
+        .iter()
+        .map(|&(other, length)| Interface {
+            other,
+            length,
+            load: 0.0,
+        })
+        .collect();
+    for &(other, _, load) in pairs {
+        match out.binary_search_by_key(&other, |i| i.other) {
+            Ok(k) => out[k].load = load,
+            Err(k) => out.insert(
+                k,
+                Interface {
+                    other,
+                    length: 0.0,
+                    load,
+                },
+            ),
+        }
+    }
+    out
+}
+
+/// Conservative contact force on cell `a`'s beads from cell `b`'s beads, and
+/// the load: the sum over `a`'s beads of the magnitude of that force on each.
+fn pair_force(
+    tissue: &Tissue,
+    model: &Model,
+    a: usize,
+    b: usize,
+    nl: &NeighbourList,
+) -> (DVec2, f64) {
     use crate::forces::contact::{ContactLaw, force};
     let nt = model.types.len();
     let law = ContactLaw {
@@ -222,18 +283,21 @@ fn pair_force(tissue: &Tissue, model: &Model, a: usize, b: usize, nl: &Neighbour
             [tissue.cells[a].type_id as usize * nt + tissue.cells[b].type_id as usize],
         adhesion_range: model.adhesion_range,
     };
-    let mut f = DVec2::ZERO;
+    let (mut f, mut load) = (DVec2::ZERO, 0.0);
     for i in tissue.rings[a].clone() {
+        let mut fi = DVec2::ZERO;
         for &j in nl.of(i as usize) {
             if tissue.bead_cell[j as usize] as usize == b {
                 let d = model
                     .domain
                     .delta(tissue.pos[i as usize], tissue.pos[j as usize]);
-                f += force(d, d.length(), &law);
+                fi += force(d, d.length(), &law);
             }
         }
+        f += fi;
+        load += fi.length();
     }
-    f
+    (f, load)
 }
 
 /// Crossing membrane segments of different cells, each pair of segments once.

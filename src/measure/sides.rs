@@ -190,12 +190,17 @@ pub fn boundaries(tissue: &Tissue, model: &Model, rule: SideRule) -> Vec<Vec<(u3
 
 /// For every cell, the cells it shares a side with (sorted by cell index).
 pub fn sides(tissue: &Tissue, model: &Model, rule: SideRule) -> Vec<Vec<u32>> {
-    boundaries(tissue, model, rule)
-        .into_iter()
+    sides_of(&boundaries(tissue, model, rule), rule)
+}
+
+/// The sides among [`boundaries`]: those at least `rule.min_length` long.
+pub fn sides_of(boundaries: &[Vec<(u32, f64)>], rule: SideRule) -> Vec<Vec<u32>> {
+    boundaries
+        .iter()
         .map(|b| {
-            b.into_iter()
-                .filter(|&(_, l)| l >= rule.min_length)
-                .map(|(c, _)| c)
+            b.iter()
+                .filter(|&&(_, l)| l >= rule.min_length)
+                .map(|&(c, _)| c)
                 .collect()
         })
         .collect()
