@@ -434,6 +434,9 @@ struct RunInProgress<'a> {
     schedule: Schedule,
     /// The last frame measured (and recorded).
     frame: Option<Frame>,
+    /// Whether a division check changed the tissue after the last frame, at
+    /// that frame's step: the frame shows the state before the check.
+    checked_after_frame: bool,
     /// Step and time of the last checkpoint written.
     last_checkpoint: Option<(u64, f64)>,
 }
@@ -455,6 +458,7 @@ impl<'a> RunInProgress<'a> {
             per_frame,
             schedule,
             frame: None,
+            checked_after_frame: false,
             last_checkpoint: None,
         }
     }
@@ -614,14 +618,18 @@ impl<'a> RunInProgress<'a> {
                 Contacts::Skip
             };
             let beads = self.sim.tissue.n_beads() as f64;
-            if let Err(b) = self.sim.step_with(contacts) {
-                outcome = Outcome::BlewUp(b);
-                break;
-            }
+            let check_due = match self.sim.advance(contacts) {
+                Ok(due) => due,
+                Err(b) => {
+                    outcome = Outcome::BlewUp(b);
+                    break;
+                }
+            };
             bead_steps += beads;
             let step = self.sim.tissue.step;
             if step.is_multiple_of(per_output) {
                 self.record()?;
+                self.checked_after_frame = false;
                 self.schedule.frames += 1;
                 self.schedule.last_frame_step = step;
                 tracing::debug!(
@@ -638,6 +646,18 @@ impl<'a> RunInProgress<'a> {
                         outcome = Outcome::Confluent;
                         break;
                     }
+                }
+            }
+            // The division check due at this step acts after its frame, so a
+            // frame at a check shows the tissue as the interval ends (cells
+            // past A_div not yet divided, no daughters just placed), and
+            // before its checkpoint, which a resume continues from. A run
+            // ends as its last interval ends: a check due at its last step
+            // is left to what comes after.
+            if check_due && step < total {
+                let ev = self.sim.division_check();
+                if step == self.schedule.last_frame_step && (ev.divisions > 0 || ev.deaths > 0) {
+                    self.checked_after_frame = true;
                 }
             }
             if let Some(k) = per_checkpoint
@@ -740,8 +760,10 @@ impl<'a> RunInProgress<'a> {
             }
         }
         // The last frame must describe the final state.
-        if self.schedule.last_frame_step != self.sim.tissue.step || self.frame.is_none() {
-            if self.schedule.last_frame_step != self.sim.tissue.step {
+        let stale =
+            self.schedule.last_frame_step != self.sim.tissue.step || self.checked_after_frame;
+        if stale || self.frame.is_none() {
+            if stale {
                 self.record()?;
             } else {
                 let m = &self.sim.scenario.measure;

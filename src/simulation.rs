@@ -318,6 +318,18 @@ impl Simulation {
     /// ([`Simulation::contacts_fresh`]). Positions, the forces and, at the
     /// recorded steps, the velocities are the same bits either way.
     pub fn step_with(&mut self, contacts: Contacts) -> Result<Option<Events>, BlowUp> {
+        if self.advance(contacts)? {
+            return Ok(Some(self.division_check()));
+        }
+        Ok(None)
+    }
+
+    /// [`Simulation::step_with`] without its division check: one step, and
+    /// whether a check is due at its end. The caller then runs
+    /// [`Simulation::division_check`] before the next step, after reading
+    /// the state as the interval ends if it likes (a run records its frames
+    /// there: a frame at a check shows the tissue before the check acts).
+    pub fn advance(&mut self, contacts: Contacts) -> Result<bool, BlowUp> {
         let (dt, h) = (self.model.dt, self.half_kick());
         let owed = std::mem::replace(&mut self.owed, Kicks::Opening);
         let t = &mut self.tissue;
@@ -380,10 +392,7 @@ impl Simulation {
         if contacts == Contacts::Record {
             self.contacts_at = t.step;
         }
-        if divides {
-            return Ok(Some(self.division_check()));
-        }
-        Ok(None)
+        Ok(divides)
     }
 
     /// Divides and removes cells as due; rebuilds the list if anything changed.

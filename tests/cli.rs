@@ -437,3 +437,71 @@ fn a_blow_up_names_the_parameter_and_keeps_the_last_good_state() {
     assert!(!cells.contains("NaN") && !cells.contains("inf"), "{cells}");
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// A frame at a division check shows the tissue as the interval ends, before
+/// the check acts, and a run that ends at a check leaves it undone: one cell
+/// started past `A_div` is one cell in the frame at the first check, two in
+/// the next frame; a run that ends at that first check ends with one cell.
+#[test]
+fn a_frame_at_a_division_check_shows_the_tissue_before_the_check() {
+    let out = scratch("frame-at-check");
+    let o = cedem(&[
+        "run",
+        "scenarios/mixture.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "initial.kind=\"single\"",
+        "--set",
+        "initial.area=1.05",
+        "--set",
+        "run.duration=0.02",
+        "--set",
+        "run.output_interval=0.01",
+        "--set",
+        "division.interval=0.01",
+        "--threads",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let series = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = series
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let cells: Vec<&str> = rows.iter().map(|r| r[2]).collect();
+    assert_eq!(cells, ["1", "1", "2"], "{series}");
+    let area: f64 = rows[1][5].parse().unwrap();
+    assert!(
+        area >= 1.0,
+        "the frame at the check holds the cell past A_div: {series}"
+    );
+    let final_cells = std::fs::read_to_string(out.join("cells.csv")).unwrap();
+    assert_eq!(final_cells.lines().count(), 3, "{final_cells}");
+    std::fs::remove_dir_all(&out).unwrap();
+
+    // Ending at the first check: the cell is still whole at the end.
+    let o = cedem(&[
+        "run",
+        "scenarios/mixture.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "initial.kind=\"single\"",
+        "--set",
+        "initial.area=1.05",
+        "--set",
+        "run.duration=0.01",
+        "--set",
+        "run.output_interval=0.01",
+        "--set",
+        "division.interval=0.01",
+        "--threads",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let final_cells = std::fs::read_to_string(out.join("cells.csv")).unwrap();
+    assert_eq!(final_cells.lines().count(), 2, "{final_cells}");
+    std::fs::remove_dir_all(&out).unwrap();
+}
