@@ -1,0 +1,106 @@
+#!/usr/bin/env python3
+"""Claims 3 and 6a seed by seed (docs/growth-study.md, "Friction and tissue size"):
+for each sweep of studies/friction-size-*.toml, the μ = 20 run against the μ = 0 run
+of the same seed, at their last frame (10·T_div).
+
+    python3 studies/friction_pairs.py out/friction-size-16 out/friction-size-32 out/friction-size-64
+
+Prints two Markdown tables, one row per sweep:
+
+- claim 3: the mean cell count at μ = 0, the change in the count at μ = 20 (mean ±
+  sd over seeds, percent) and on how many seeds it is fewer, the change in porosity
+  and on how many seeds it is larger, on how many both, and the longest bond;
+- claim 6a: on how many seeds each part of its criterion holds (src/analysis/claims.rs:
+  all cells' F_c in 25 bins from 0 to the largest of both runs; the least-squares
+  line of ln(count) over the non-empty bins from the fullest on, R² ≥ 0.9 over ≥ 5
+  bins with a decay; a smaller fraction of cells above the 90th percentile of μ = 0
+  at μ = 20; a larger largest F_c at μ = 20) and the whole claim. On the five
+  `mixture-10cycles` pairs of studies/division-interval.toml at T_div = 0.03 this
+  gives report.md's numbers (R², bins, fractions, maxima).
+
+The forces are those of each run's cells.csv. Needs pandas.
+"""
+
+import os
+import sys
+
+import numpy as np
+import pandas as pd
+
+FORCE_BINS = 25
+MIN_R2 = 0.9
+MIN_TAIL_BINS = 5
+
+
+def pairs(out):
+    """The sweep's table, one row per seed with both runs' directories."""
+    t = pd.read_csv(os.path.join(out, "sweep.csv"))
+    if not (t["status"] == "completed").all():
+        sys.exit(f"error: {out}: not every run is completed; run the sweep again to finish it")
+    return t
+
+
+def tail_fit(forces, largest):
+    """(R², bins, decay) of claim 6's exponential tail fit."""
+    width = largest * (1.0 + 1e-9) / FORCE_BINS
+    counts = np.bincount(np.floor(forces / width).astype(int), minlength=FORCE_BINS)[:FORCE_BINS]
+    mode = int(np.argmax(counts))
+    k = [i for i in range(mode, FORCE_BINS) if counts[i] > 0]
+    if len(k) < 3:
+        return float("nan"), len(k), float("nan")
+    x = (np.array(k) + 0.5) * width
+    y = np.log(counts[k])
+    slope, icept = np.polyfit(x, y, 1)
+    r2 = 1.0 - ((y - (icept + slope * x)) ** 2).sum() / ((y - y.mean()) ** 2).sum()
+    return r2, len(k), -slope
+
+
+def claim6a(out, t):
+    """Per seed: whether each part of claim 6a holds."""
+    rows = []
+    for seed in sorted(t["seed"].unique()):
+        f = {}
+        for mu in (0.0, 20.0):
+            d = t[(t["seed"] == seed) & (t["contact.friction"] == mu)]["dir"].iloc[0]
+            f[mu] = pd.read_csv(os.path.join(out, d, "cells.csv"))["contact_force"].to_numpy()
+        largest = max(f[0.0].max(), f[20.0].max())
+        tails = []
+        for mu in (0.0, 20.0):
+            r2, bins, decay = tail_fit(f[mu], largest)
+            tails.append(bool(r2 >= MIN_R2 and bins >= MIN_TAIL_BINS and decay > 0))
+        q = np.quantile(f[0.0], 0.9)
+        fewer = (f[20.0] > q).mean() < (f[0.0] > q).mean()
+        larger = f[20.0].max() > f[0.0].max()
+        rows.append(tails + [bool(fewer), bool(larger)])
+    return np.array(rows)
+
+
+def main():
+    if len(sys.argv) < 2:
+        sys.exit(__doc__)
+    outs = sys.argv[1:]
+    tables = {out: pairs(out) for out in outs}
+    print("| sweep | cells at μ = 0 | count at μ = 20 [%] | fewer | porosity at μ = 20 − at μ = 0 | more porous | both (claim 3) | longest bond |")
+    print("|---|---|---|---|---|---|---|---|")
+    for out, t in tables.items():
+        p = t.pivot(index="seed", columns="contact.friction", values=["cells.total", "porosity", "max_bond"])
+        n0, n20 = p["cells.total"][0.0], p["cells.total"][20.0]
+        dn = 100.0 * (n20 - n0) / n0
+        dp = p["porosity"][20.0] - p["porosity"][0.0]
+        fewer, porous = (n20 < n0), (dp > 0)
+        k = len(n0)
+        print(f"| {os.path.basename(os.path.normpath(out))} | {n0.mean():.0f} | {dn.mean():+.2f} ± {dn.std():.2f} | "
+              f"{fewer.sum()}/{k} | {dp.mean():+.4f} ± {dp.std():.4f} | {porous.sum()}/{k} | "
+              f"{(fewer & porous).sum()}/{k} | {p['max_bond'].max().max():.3f} |")
+    print()
+    print("| sweep | exponential tail at μ = 0 | at μ = 20 | fewer high-force cells at μ = 20 | larger largest F_c at μ = 20 | claim 6a |")
+    print("|---|---|---|---|---|---|")
+    for out, t in tables.items():
+        r = claim6a(out, t)
+        k = len(r)
+        cols = " | ".join(f"{int(c.sum())}/{k}" for c in r.T)
+        print(f"| {os.path.basename(os.path.normpath(out))} | {cols} | {int(r.all(axis=1).sum())}/{k} |")
+
+
+if __name__ == "__main__":
+    main()
