@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
-"""Claims 3 and 6a seed by seed (docs/growth-study.md, "Friction and tissue size"):
-for each sweep of studies/friction-size-*.toml, the μ = 20 run against the μ = 0 run
-of the same seed, at their last frame (10·T_div).
+"""Claims 3, 5 and 6a seed by seed (docs/growth-study.md, "Friction and tissue size"):
+for each sweep over `contact.friction` = 0 and 20 (studies/friction-size-*.toml,
+studies/inclusion-pairs.toml), the μ = 20 run against the μ = 0 run of the same seed,
+at their last frame.
 
     python3 studies/friction_pairs.py out/friction-size-16 out/friction-size-32 out/friction-size-64
+    python3 studies/friction_pairs.py out/inclusion-pairs
 
-Prints two Markdown tables, one row per sweep:
+Prints three Markdown tables, one row per sweep:
 
 - claim 3: the mean cell count at μ = 0, the change in the count at μ = 20 (mean ±
   sd over seeds, percent) and on how many seeds it is fewer, the change in porosity
@@ -16,7 +18,9 @@ Prints two Markdown tables, one row per sweep:
   bins with a decay; a smaller fraction of cells above the 90th percentile of μ = 0
   at μ = 20; a larger largest F_c at μ = 20) and the whole claim. On the five
   `mixture-10cycles` pairs of studies/division-interval.toml at T_div = 0.03 this
-  gives report.md's numbers (R², bins, fractions, maxima).
+  gives report.md's numbers (R², bins, fractions, maxima);
+- claim 5's friction part: the soft cells' growth factor N_soft(end)/N_soft(0) at
+  each μ (mean ± sd), their difference, and on how many seeds it is larger at μ = 0.
 
 The forces are those of each run's cells.csv. Needs pandas.
 """
@@ -100,6 +104,20 @@ def main():
         k = len(r)
         cols = " | ".join(f"{int(c.sum())}/{k}" for c in r.T)
         print(f"| {os.path.basename(os.path.normpath(out))} | {cols} | {int(r.all(axis=1).sum())}/{k} |")
+    print()
+    print("| sweep | soft growth at μ = 0 | at μ = 20 | μ = 0 − μ = 20 | faster at μ = 0 |")
+    print("|---|---|---|---|---|")
+    for out, t in tables.items():
+        g = {}
+        for _, r in t.iterrows():
+            ts = pd.read_csv(os.path.join(out, r["dir"], "timeseries.csv"))
+            g[(r["seed"], r["contact.friction"])] = ts["soft"].iloc[-1] / ts["soft"].iloc[0]
+        seeds = sorted(t["seed"].unique())
+        g0 = np.array([g[(s, 0.0)] for s in seeds])
+        g20 = np.array([g[(s, 20.0)] for s in seeds])
+        d = g0 - g20
+        print(f"| {os.path.basename(os.path.normpath(out))} | {g0.mean():.2f} ± {g0.std(ddof=1):.2f} | "
+              f"{g20.mean():.2f} ± {g20.std(ddof=1):.2f} | {d.mean():+.2f} ± {d.std(ddof=1):.2f} | {(d > 0).sum()}/{len(d)} |")
 
 
 if __name__ == "__main__":
