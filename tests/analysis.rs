@@ -808,6 +808,7 @@ fn model_md_overrides_restore_the_calibration_of_model_md() {
         assert_eq!(s.growth.law, GrowthLawKind::Constant, "{f}");
         assert_eq!(s.division.interval, d.division.interval, "{f}");
         assert_eq!(s.mechanics.bond_damping, d.mechanics.bond_damping, "{f}");
+        assert_eq!(s.mechanics.bending, d.mechanics.bending, "{f}");
         for t in &s.cell_type {
             let dt = d.cell_type.iter().find(|x| x.name == t.name).unwrap();
             assert_eq!(

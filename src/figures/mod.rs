@@ -208,6 +208,7 @@ pub fn model_md_overrides(scenario: &Scenario) -> Vec<String> {
         "growth.law=\"constant\"".to_string(),
         format!("division.interval={:?}", d.division.interval),
         format!("mechanics.bond_damping={:?}", d.mechanics.bond_damping),
+        format!("mechanics.bending={:?}", d.mechanics.bending),
     ];
     for t in &scenario.cell_type {
         if let Some(dt) = d.cell_type.iter().find(|x| x.name == t.name) {
