@@ -445,25 +445,29 @@ fn a_blow_up_names_the_parameter_and_keeps_the_last_good_state() {
 #[test]
 fn a_frame_at_a_division_check_shows_the_tissue_before_the_check() {
     let out = scratch("frame-at-check");
-    let o = cedem(&[
-        "run",
-        "scenarios/mixture.toml",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
-        "initial.kind=\"single\"",
-        "--set",
-        "initial.area=1.05",
-        "--set",
-        "run.duration=0.02",
-        "--set",
-        "run.output_interval=0.01",
-        "--set",
-        "division.interval=0.01",
-        "--threads",
-        "1",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // One stiff cell past A_div, a frame and a division check every 0.01.
+    let run_to = |duration: &str| {
+        let o = cedem(&[
+            "run",
+            "scenarios/mixture.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "initial.kind=\"single\"",
+            "--set",
+            "initial.area=1.05",
+            "--set",
+            &format!("run.duration={duration}"),
+            "--set",
+            "run.output_interval=0.01",
+            "--set",
+            "division.interval=0.01",
+            "--threads",
+            "1",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run_to("0.02");
     let series = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let rows: Vec<Vec<&str>> = series
         .lines()
@@ -482,25 +486,7 @@ fn a_frame_at_a_division_check_shows_the_tissue_before_the_check() {
     std::fs::remove_dir_all(&out).unwrap();
 
     // Ending at the first check: the cell is still whole at the end.
-    let o = cedem(&[
-        "run",
-        "scenarios/mixture.toml",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
-        "initial.kind=\"single\"",
-        "--set",
-        "initial.area=1.05",
-        "--set",
-        "run.duration=0.01",
-        "--set",
-        "run.output_interval=0.01",
-        "--set",
-        "division.interval=0.01",
-        "--threads",
-        "1",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_to("0.01");
     let final_cells = std::fs::read_to_string(out.join("cells.csv")).unwrap();
     assert_eq!(final_cells.lines().count(), 2, "{final_cells}");
     std::fs::remove_dir_all(&out).unwrap();

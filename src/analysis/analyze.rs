@@ -347,6 +347,11 @@ pub fn marked_snapshot(
     s
 }
 
+/// A number for `analysis.json`: `null` for NaN (a mean over no cells).
+fn nan(x: f64) -> serde_json::Value {
+    if x.is_nan() { json!(null) } else { json!(x) }
+}
+
 fn fit_json(f: &Option<ExpFit>) -> serde_json::Value {
     match f {
         Some(f) => json!({
@@ -494,7 +499,7 @@ pub fn analyze(dir: &Path, out: &Path, opts: &AnalyzeOptions) -> Result<serde_js
         .unwrap();
     }
     write_atomic(&out.join("crossings.csv"), csv.as_bytes())?;
-    let loads = super::interfaces::by_type_pair(frame, model.types.len());
+    let loads = super::interfaces::by_type_pair(frame);
     write_atomic(
         &out.join("interfaces.csv"),
         super::interfaces::csv(&loads, model).as_bytes(),
@@ -502,7 +507,6 @@ pub fn analyze(dir: &Path, out: &Path, opts: &AnalyzeOptions) -> Result<serde_js
     let loads_json: Vec<serde_json::Value> = loads
         .iter()
         .map(|r| {
-            let nan = |x: f64| if x.is_nan() { json!(null) } else { json!(x) };
             json!({
                 "on": model.types[r.on as usize].name,
                 "from": model.types[r.from as usize].name,
@@ -525,7 +529,6 @@ pub fn analyze(dir: &Path, out: &Path, opts: &AnalyzeOptions) -> Result<serde_js
                 .map(f)
                 .collect()
         };
-        let nan = |x: f64| if x.is_nan() { json!(null) } else { json!(x) };
         types.insert(
             ty.name.clone(),
             json!({

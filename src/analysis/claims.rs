@@ -274,7 +274,7 @@ pub fn claim2(m: Measured) -> Claim {
         "(note: of the {} cells with the top-10% F_c, {top_st} are stiff)",
         top.len()
     ));
-    let loads = super::interfaces::by_type_pair(m.frame, m.model.types.len());
+    let loads = super::interfaces::by_type_pair(m.frame);
     if !loads.is_empty() {
         p.info(format!(
             "(note: interface loads, on←from: {})",

@@ -57,7 +57,8 @@ impl TypePairLoad {
 
 /// The interface loads of a frame for every ordered pair of types (on, from),
 /// `on` major, pairs without any interface left out.
-pub fn by_type_pair(frame: &Frame, n_types: usize) -> Vec<TypePairLoad> {
+pub fn by_type_pair(frame: &Frame) -> Vec<TypePairLoad> {
+    let n_types = frame.count_by_type.len();
     let mut table: Vec<TypePairLoad> = (0..n_types * n_types)
         .map(|k| TypePairLoad {
             on: (k / n_types) as u16,
@@ -65,13 +66,10 @@ pub fn by_type_pair(frame: &Frame, n_types: usize) -> Vec<TypePairLoad> {
             interfaces: 0,
             length: 0.0,
             load: 0.0,
-            cells: 0,
+            cells: frame.count_by_type[k / n_types],
         })
         .collect();
-    let mut cells = vec![0usize; n_types];
     for (c, list) in frame.cells.iter().zip(&frame.interfaces) {
-        let on = c.type_id as usize;
-        cells[on] += 1;
         for &Interface {
             other,
             length,
@@ -79,14 +77,11 @@ pub fn by_type_pair(frame: &Frame, n_types: usize) -> Vec<TypePairLoad> {
         } in list
         {
             let from = frame.cells[other as usize].type_id as usize;
-            let row = &mut table[on * n_types + from];
+            let row = &mut table[c.type_id as usize * n_types + from];
             row.interfaces += usize::from(length > 0.0);
             row.length += length;
             row.load += load;
         }
-    }
-    for row in &mut table {
-        row.cells = cells[row.on as usize];
     }
     table
         .into_iter()
@@ -215,7 +210,7 @@ mod tests {
             - 2.0 * m.adhesion[1] * (m.adhesion_range - diag) * d / diag;
         assert!((load - n as f64 * per_bead).abs() < 0.01 * load);
 
-        let table = by_type_pair(&f, 2);
+        let table = by_type_pair(&f);
         assert_eq!(table.len(), 2, "{table:?}");
         let (on0, on1) = (&table[0], &table[1]);
         assert_eq!((on0.on, on0.from, on1.on, on1.from), (0, 1, 1, 0));

@@ -15,7 +15,7 @@ use crate::output::gsd_read::{GsdReader, Source, Value};
 use crate::output::record::FrameRecord;
 use crate::tissue::{Cell, Tissue};
 use glam::DVec2;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
 /// The trajectory as the readers open it.
@@ -294,7 +294,7 @@ impl RunData {
     pub fn removed_by_type(&self) -> Result<Vec<u64>, String> {
         let n = self.n_frames();
         let mut kind: HashMap<u64, u32> = HashMap::new();
-        let mut mothers = std::collections::HashSet::new();
+        let mut mothers = HashSet::new();
         for f in 0..n {
             let ids: Vec<u64> = self.scalars(f, "log/cells/id")?;
             let types: Vec<u32> = self.scalars(f, "log/cells/type_id")?;
@@ -306,7 +306,7 @@ impl RunData {
                 }
             }
         }
-        let last: std::collections::HashSet<u64> = if n == 0 {
+        let last: HashSet<u64> = if n == 0 {
             Default::default()
         } else {
             self.scalars::<u64>(n - 1, "log/cells/id")?
