@@ -13,12 +13,18 @@
 //! built and the adhesion table symmetric; elsewhere (the row loop of
 //! [`super::wide`]) the bead-by-bead loop runs.
 //!
+//! Unlike [`super::wide`], bond damping and bending are computed in the
+//! lanes too (the stiff/soft scenario files turn both on): bending reads
+//! each bead's second neighbours along its ring, four consecutive beads
+//! in one load away from a ring's ends. Walls and noise are added lane by
+//! lane with their scalar formulas.
+//!
 //! What AVX2 lacks against AVX-512 is mask registers: a mask here is a
 //! register of all-ones or all-zeros lanes ([`crate::avx2`]), a masked add
 //! is an add and a blend, and `maskz` is an `and`. The bits are the same:
 //! a lane whose mask is clear keeps its value exactly.
 
-use super::wide::{Eight, Half, PairTable, bending_at, damping_at, noise_at, own_ring, wall_at};
+use super::wide::{Eight, Half, PairTable, noise_at, own_ring, wall_at};
 use super::{Fetch, FusedKick};
 use crate::avx2::{
     Images, bits, bits32, fetch_u32, fetch_xy, first_lanes, keep, load_xy4, narrow, neg, select,
@@ -488,6 +494,52 @@ unsafe fn neighbours_along<const SHIFT: i32>(
     (select(odd, x, xo), select(odd, y, yo))
 }
 
+/// `x` and `y` of the second bead along the ring from each of the beads
+/// `i0 .. i0 + 4` on the side `SHIFT` (−1: `prev[prev[i]]`, 1:
+/// `next[next[i]]`), whose first beads there are `first`: four
+/// consecutive beads in one load where the four and their neighbours lie
+/// along one ring (nearly always), else fetched `how`.
+///
+/// # Safety
+/// As [`four`]; `first` must be the four beads' `prev` (`SHIFT = −1`) or
+/// `next` (`SHIFT = 1`).
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn second_along<const SHIFT: i32>(
+    how: Fetch,
+    e: &Eight,
+    i0: usize,
+    first: __m128i,
+    beads: __m128i,
+) -> (__m256d, __m256d) {
+    let links = if SHIFT < 0 { e.prev } else { e.next };
+    let step = _mm_set1_epi32(SHIFT);
+    let once = _mm_add_epi32(beads, step);
+    let twice = _mm_add_epi32(once, step);
+    let along = bits32(_mm_cmpeq_epi32(first, once)) == 0xf;
+    // SAFETY: where `along`, the four first beads are `i0 + SHIFT ..
+    // i0 + SHIFT + 4`, all beads; else each index read is a bead's.
+    unsafe {
+        let second = if along {
+            let at = (i0 as isize + SHIFT as isize) as usize;
+            _mm_loadu_si128(links.as_ptr().add(at) as *const __m128i)
+        } else {
+            let mut f = [0u32; 4];
+            _mm_storeu_si128(f.as_mut_ptr() as *mut __m128i, first);
+            let l = |k: usize| *links.get_unchecked(f[k] as usize) as i32;
+            _mm_setr_epi32(l(0), l(1), l(2), l(3))
+        };
+        // SAFETY: where the second beads are `i0 + 2 SHIFT ..`, consecutive,
+        // they are the four beads loaded; else each is a bead fetched.
+        if along && bits32(_mm_cmpeq_epi32(second, twice)) == 0xf {
+            let at = (i0 as isize + 2 * SHIFT as isize) as usize;
+            load_xy4(e.pos.as_ptr().add(2 * at))
+        } else {
+            fetch_xy(how, e.pos.as_ptr(), _mm_set1_epi32(-1), second)
+        }
+    }
+}
+
 /// `[before3, v0, v1, v2]`: each lane the lane before it, lane 0 lane 3
 /// of `before`.
 #[inline]
@@ -617,7 +669,30 @@ unsafe fn own_terms<const LOADS: bool>(
         };
 
         if sw.damping {
-            (fx, fy) = per_lane(fx, fy, |l, f| f + damping_at(e, i0 + l));
+            // `damping_force(xp − xi, vp − vi, c) + damping_force(xn − xi,
+            // vn − vi, c)`, the velocities from `e.vel` as `damping_at`
+            // reads them.
+            let (vx, vy) = load_xy4(e.vel.as_ptr().add(2 * i0));
+            let (vxp, vyp) = neighbours_along::<-1>(how, e.vel, i0, (vx, vy), prev, beads);
+            let (vxn, vyn) = neighbours_along::<1>(how, e.vel, i0, (vx, vy), next, beads);
+            let c = _mm256_set1_pd(e.bond_damping);
+            let damping = |(dx, dy): (__m256d, __m256d), (ux, uy): (__m256d, __m256d)| {
+                let r2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+                let dot = _mm256_add_pd(_mm256_mul_pd(ux, dx), _mm256_mul_pd(uy, dy));
+                let s = _mm256_div_pd(_mm256_mul_pd(c, dot), r2);
+                let ok = _mm256_cmp_pd::<_CMP_NEQ_UQ>(r2, zero);
+                (
+                    keep(ok, _mm256_mul_pd(dx, s)),
+                    keep(ok, _mm256_mul_pd(dy, s)),
+                )
+            };
+            let sub = |(ax, ay): (__m256d, __m256d), (bx, by): (__m256d, __m256d)| {
+                (_mm256_sub_pd(ax, bx), _mm256_sub_pd(ay, by))
+            };
+            let (dpx, dpy) = damping(sub((xp, yp), (xi, yi)), sub((vxp, vyp), (vx, vy)));
+            let (dnx, dny) = damping(sub((xn, yn), (xi, yi)), sub((vxn, vyn), (vx, vy)));
+            fx = _mm256_add_pd(fx, _mm256_add_pd(dpx, dnx));
+            fy = _mm256_add_pd(fy, _mm256_add_pd(dpy, dny));
         }
 
         // Pressure: `0.5 P (s_y, −s_x)` with `s = x_next − x_prev`.
@@ -638,7 +713,29 @@ unsafe fn own_terms<const LOADS: bool>(
             fy = _mm256_add_pd(fy, _mm256_mul_pd(hp, neg(sx)));
         }
         if sw.bending {
-            (fx, fy) = per_lane(fx, fy, |l, f| f + bending_at(e, i0 + l));
+            // `−κ (b_{i−1} − 2 b_i + b_{i+1})`, `b_i = x_{i−1} − 2 x_i +
+            // x_{i+1}`, as `bending::force` orders it.
+            let (xpp, ypp) = second_along::<-1>(how, e, i0, prev, beads);
+            let (xnn, ynn) = second_along::<1>(how, e, i0, next, beads);
+            let two = _mm256_set1_pd(2.0);
+            let curvature = |a: __m256d, b: __m256d, c: __m256d| {
+                _mm256_add_pd(_mm256_sub_pd(a, _mm256_mul_pd(two, b)), c)
+            };
+            let kappa = _mm256_set1_pd(-e.bending);
+            let term =
+                |bm: __m256d, b0: __m256d, bp: __m256d| _mm256_mul_pd(kappa, curvature(bm, b0, bp));
+            let bx = term(
+                curvature(xpp, xp, xi),
+                curvature(xp, xi, xn),
+                curvature(xi, xn, xnn),
+            );
+            let by = term(
+                curvature(ypp, yp, yi),
+                curvature(yp, yi, yn),
+                curvature(yi, yn, ynn),
+            );
+            fx = _mm256_add_pd(fx, bx);
+            fy = _mm256_add_pd(fy, by);
         }
         // Drag: `−γ v`.
         let g = _mm256_set1_pd(-e.drag);

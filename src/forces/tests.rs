@@ -126,8 +126,13 @@ fn eight_lanes_give_the_bits_of_the_scalar_loop() {
     // Rings of 30 beads: four-bead groups that straddle two rings, of
     // either type (each lane its own type's parameters, the bond
     // carried from the group before dropped at a ring's first bead).
+    // Bending and bond damping here too: their lanes read the second
+    // neighbours along a ring and the neighbours' velocities, across the
+    // rings' ends.
     let mut odd = Scenario::default();
     odd.mechanics.beads_per_cell = 30;
+    odd.mechanics.bending = 50.0;
+    odd.mechanics.bond_damping = 2.0;
     let mut odd = crate::bench::growing_tissue(&odd, 3000, 7).unwrap();
     for sim in [&mut mixture, &mut open, &mut walls, &mut odd] {
         for _ in 0..300 {
@@ -170,6 +175,11 @@ fn eight_lanes_give_the_bits_of_the_scalar_loop() {
     // One friction for every pair (no type looked up for it).
     let mut alike = mixture.clone();
     alike.model.friction = vec![0.4; 4];
+    // The stiff/soft scenario files' bending and bond damping, with
+    // friction, on 32-bead rings.
+    let mut bent = rubbing.clone();
+    bent.model.bending = 300.0;
+    bent.model.bond_damping = 5.0;
     // Where the half list is built, the loop takes the pairs from it,
     // except with the three types' asymmetric adhesion table.
     let half = crate::neighbours::builds_half_list();
@@ -186,6 +196,7 @@ fn eight_lanes_give_the_bits_of_the_scalar_loop() {
         assert_eq!(loop_of(&mixture), ForceLoop::Four);
         assert_eq!(loop_of(&rubbing), ForceLoop::Four);
         assert_eq!(loop_of(&odd), ForceLoop::Four);
+        assert_eq!(loop_of(&bent), ForceLoop::Four);
         assert_eq!(loop_of(&three), ForceLoop::Bead);
     }
     for sim in [
@@ -198,6 +209,7 @@ fn eight_lanes_give_the_bits_of_the_scalar_loop() {
         &flat,
         &rubbing,
         &alike,
+        &bent,
         &odd,
     ] {
         assert_lanes_agree(sim);
