@@ -275,7 +275,7 @@ fn map_of_a_tissue_with_a_hole() {
         }
     }
     let f = measure::measure(&t, &m, 0.05);
-    let size = cedem::analysis::analyze::size_map(&f, &m, 1.0);
+    let size = maps::size_map(&f, &m.domain, 1.0);
     assert_eq!((size.grid.nx, size.grid.ny), (8, 8));
     assert_eq!(size.voids(), 4);
     for iy in 0..8 {
@@ -600,6 +600,39 @@ fn claims_hold_or_fail_by_their_numbers() {
     assert_eq!(claims::num(0.012345), "0.0123");
     assert_eq!(claims::num(1234.5), "1234");
     assert_eq!(claims::num(f64::NAN), "n/a");
+}
+
+#[test]
+fn claim2_reads_the_force_map_at_the_centroids() {
+    // The default box (12 × 12) in map bins of 1.5, smoothed over one bin
+    // (the kernel reaches three bins): a weak stiff cell beside a strong
+    // soft one share a bin, a soft cell four bins away on both axes has
+    // one of its own. The map reads the mean of the shared bin at both
+    // cells there and the lone cell's own force at its own.
+    let m = Model::from_scenario(&Scenario::default());
+    let mut f = frame(
+        &[
+            (0, 0.3, 0.5, 10.0),
+            (1, 0.9, 0.9, 200.0),
+            (1, 0.9, 0.9, 20.0),
+        ],
+        0.9,
+    );
+    for (c, x) in f.cells.iter_mut().zip([0.7, 0.8, 6.7]) {
+        c.centroid = DVec2::splat(x);
+    }
+    let at = claims::force_map_at_centroids(measured(&m, &f));
+    assert!((at[0] - 105.0).abs() < 1e-9, "stiff {}", at[0]);
+    assert!((at[1] - 62.5).abs() < 1e-9, "soft {}", at[1]);
+    // The verdict stays on the cells' own forces (10 against 110).
+    let c = claims::claim2(measured(&m, &f));
+    assert_eq!(c.holds, Some(false));
+    assert!(
+        c.measured
+            .contains("force map at the stiff centroids 105 vs the soft 62.5"),
+        "{}",
+        c.measured
+    );
 }
 
 #[test]

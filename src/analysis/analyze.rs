@@ -105,10 +105,10 @@ pub fn a_div(model: &Model) -> f64 {
         .max(f64::MIN_POSITIVE)
 }
 
-/// The default side of map bins: `1.5·√A_div` (about three confluent cells
-/// per bin, so that a void is a pore, not a gap between centroids).
+/// The default side of map bins ([`maps::default_bin`] of the model's
+/// largest `A_div`).
 pub fn default_map_bin(model: &Model) -> f64 {
-    1.5 * a_div(model).sqrt()
+    maps::default_bin(a_div(model))
 }
 
 /// The type index named `stiff`, if any (its centroids are the white dots
@@ -225,31 +225,6 @@ pub fn by_type(
         })
         .filter(|(_, _, v): &Values| !v.is_empty())
         .collect()
-}
-
-/// The size map (mean area per bin) of a frame.
-pub fn size_map(frame: &Frame, model: &Model, bin: f64) -> Map {
-    let pts: Vec<(DVec2, f64)> = frame.cells.iter().map(|c| (c.centroid, c.area)).collect();
-    maps::bin_mean(
-        &pts,
-        Grid::over_box(model.domain.size, bin),
-        model.domain.periodic(),
-    )
-}
-
-/// The smoothed contact-force map of a frame.
-pub fn force_map(frame: &Frame, model: &Model, bin: f64, sigma: f64) -> Map {
-    let pts: Vec<(DVec2, f64)> = frame
-        .cells
-        .iter()
-        .map(|c| (c.centroid, c.contact_force))
-        .collect();
-    let raw = maps::bin_mean(
-        &pts,
-        Grid::over_box(model.domain.size, bin),
-        model.domain.periodic(),
-    );
-    maps::smooth(&raw, sigma, model.domain.periodic())
 }
 
 /// Writes a map as `stem.png`, `stem.svg` and `stem.csv`.
@@ -453,7 +428,7 @@ pub fn analyze(dir: &Path, out: &Path, opts: &AnalyzeOptions) -> Result<serde_js
     // Maps.
     let bin = opts.map_bin.unwrap_or_else(|| default_map_bin(model));
     let dots = centroids_of(frame, stiff_type(model));
-    let smap = size_map(frame, model, bin);
+    let smap = maps::size_map(frame, &model.domain, bin);
     write_map(
         &out.join("size_map"),
         &format!("Cell size map, {when}"),
@@ -462,7 +437,7 @@ pub fn analyze(dir: &Path, out: &Path, opts: &AnalyzeOptions) -> Result<serde_js
         "mean cell area",
         dots.clone(),
     )?;
-    let fmap = force_map(frame, model, bin, opts.smooth_sigma);
+    let fmap = maps::force_map(frame, &model.domain, bin, opts.smooth_sigma);
     write_map(
         &out.join("force_map"),
         &format!("Contact force map (smoothed), {when}"),

@@ -8,6 +8,7 @@
 
 use super::contacts::ContactGraph;
 use super::dist::{self, Bins, Histogram};
+use super::maps;
 use super::shapes::{ClusterShape, FilamentShape, PERPENDICULAR_DEGREES};
 use crate::measure::Frame;
 use crate::model::Model;
@@ -274,6 +275,12 @@ pub fn claim2(m: Measured) -> Claim {
         "(note: of the {} cells with the top-10% F_c, {top_st} are stiff)",
         top.len()
     ));
+    let on_map = force_map_at_centroids(m);
+    p.info(format!(
+        "(note: Fig. 3c's smoothed force map at the stiff centroids {} vs the soft {})",
+        num(on_map[st as usize]),
+        num(on_map[so as usize])
+    ));
     let loads = super::interfaces::by_type_pair(m.frame);
     if !loads.is_empty() {
         p.info(format!(
@@ -282,6 +289,31 @@ pub fn claim2(m: Measured) -> Claim {
         ));
     }
     claim("2", statement, criterion, &p, m.tag())
+}
+
+/// Fig. 3c's contact-force map of the frame (bins of
+/// [`maps::default_bin`], Gaussian-smoothed over one bin, as `cedem
+/// figures` draws it) read at the centroids of the cells of each type: per
+/// type, the mean over its cells of the value of the bin that holds the
+/// cell's centroid (`NaN` for a type with no cell). The paper reads claim 2
+/// off this map ("the peaks in the contact force distribution correlate
+/// highly with the locations of the stiff cells"), which also counts the
+/// forces on the cells around a stiff one.
+pub fn force_map_at_centroids(m: Measured) -> Vec<f64> {
+    let domain = &m.model.domain;
+    let map = maps::force_map(m.frame, domain, maps::default_bin(m.a_div()), 1.0);
+    (0..m.model.types.len())
+        .map(|t| {
+            let v: Vec<f64> = m
+                .frame
+                .cells
+                .iter()
+                .filter(|c| c.type_id as usize == t)
+                .filter_map(|c| map.at(c.centroid, domain.periodic()))
+                .collect();
+            dist::mean(&v)
+        })
+        .collect()
 }
 
 /// Interface loads in words, for a report: for each pair of types, the load

@@ -4,6 +4,8 @@
 //! centroid is a void (drawn black). The force map is smoothed by a
 //! normalised Gaussian over the non-void bins; voids stay voids.
 
+use crate::measure::Frame;
+use crate::model::Domain;
 use glam::DVec2;
 use serde::Serialize;
 
@@ -80,6 +82,13 @@ impl Map {
     pub fn get(&self, ix: usize, iy: usize) -> Option<f64> {
         let v = self.value[iy * self.grid.nx + ix];
         (!v.is_nan()).then_some(v)
+    }
+
+    /// Value of the bin that holds point `p` (`None` for a void, or for a
+    /// point outside a grid that is not `periodic`).
+    pub fn at(&self, p: DVec2, periodic: bool) -> Option<f64> {
+        let (ix, iy) = self.grid.bin_of(p, periodic)?;
+        self.get(ix, iy)
     }
 
     /// Number of void bins.
@@ -184,4 +193,29 @@ pub fn smooth(map: &Map, sigma: f64, periodic: bool) -> Map {
         value,
         count: map.count.clone(),
     }
+}
+
+/// The default side of map bins for division area `a_div`: `1.5·√A_div`
+/// (about three confluent cells per bin, so that a void is a pore, not a
+/// gap between centroids).
+pub fn default_bin(a_div: f64) -> f64 {
+    1.5 * a_div.sqrt()
+}
+
+/// The size map (mean area per bin) of a frame.
+pub fn size_map(frame: &Frame, domain: &Domain, bin: f64) -> Map {
+    let pts: Vec<(DVec2, f64)> = frame.cells.iter().map(|c| (c.centroid, c.area)).collect();
+    bin_mean(&pts, Grid::over_box(domain.size, bin), domain.periodic())
+}
+
+/// The contact-force map of a frame (paper Fig. 3c): mean `F_c` per bin,
+/// smoothed with a Gaussian of `sigma` bins.
+pub fn force_map(frame: &Frame, domain: &Domain, bin: f64, sigma: f64) -> Map {
+    let pts: Vec<(DVec2, f64)> = frame
+        .cells
+        .iter()
+        .map(|c| (c.centroid, c.contact_force))
+        .collect();
+    let raw = bin_mean(&pts, Grid::over_box(domain.size, bin), domain.periodic());
+    smooth(&raw, sigma, domain.periodic())
 }

@@ -21,6 +21,7 @@
 use crate::analysis::analyze::{self, FrameData};
 use crate::analysis::claims::{self, Claim, Measured, SoftGrowth};
 use crate::analysis::dist::{self, Bins};
+use crate::analysis::maps;
 use crate::analysis::read::{self, RunData};
 use crate::analysis::shapes;
 use crate::config::{self, GrowthLawKind, InitialKind, Scenario};
@@ -615,7 +616,7 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
         ),
     );
     let bin = analyze::default_map_bin(&mix.run.model);
-    let fmap = analyze::force_map(&mix.at.frame, &mix.run.model, bin, 1.0);
+    let fmap = maps::force_map(&mix.at.frame, &mix.run.model.domain, bin, 1.0);
     analyze::write_map(
         &out.join("fig3c"),
         "Fig. 3c: contact force map (smoothed)",
@@ -738,7 +739,7 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
         );
         let bin = analyze::default_map_bin(&l.run.model);
         let dots = analyze::centroids_of(&l.at.frame, analyze::stiff_type(&l.run.model));
-        let smap = analyze::size_map(&l.at.frame, &l.run.model, bin);
+        let smap = maps::size_map(&l.at.frame, &l.run.model.domain, bin);
         analyze::write_map(
             &out.join(format!("fig6{size}")),
             &format!("Fig. 6{size}: cell size map, {mu}"),
@@ -754,7 +755,7 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
                 claims::num(smap.grid.bin[0])
             ),
         );
-        let fmap = analyze::force_map(&l.at.frame, &l.run.model, bin, 1.0);
+        let fmap = maps::force_map(&l.at.frame, &l.run.model.domain, bin, 1.0);
         analyze::write_map(
             &out.join(format!("fig6{force}")),
             &format!("Fig. 6{force}: contact force map, {mu}"),
