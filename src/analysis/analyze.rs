@@ -25,7 +25,7 @@
 //! the run's `cells.csv` and `crossings.csv`).
 
 use super::dist::{self, Bins, ExpFit, Histogram};
-use super::maps::{self, Grid, Map};
+use super::maps::{self, Map};
 use super::overlap::{self, Overlap};
 use super::read::RunData;
 use crate::measure::{self, Frame};
