@@ -494,6 +494,123 @@ unsafe fn neighbours_along<const SHIFT: i32>(
     (select(odd, x, xo), select(odd, y, yo))
 }
 
+/// The beads `i0 .. i0 + 4`'s prev and next, their indices, and the
+/// positions of the beads, their prevs and their nexts, as
+/// [`own_terms`] reads them.
+///
+/// # Safety
+/// As [`four`].
+#[allow(clippy::type_complexity)]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn along_ring(
+    e: &Eight,
+    how: Fetch,
+    i0: usize,
+) -> (
+    __m128i,
+    __m128i,
+    __m128i,
+    (__m256d, __m256d),
+    (__m256d, __m256d),
+    (__m256d, __m256d),
+) {
+    // SAFETY: by the caller's contract.
+    unsafe {
+        let (xi, yi) = load_xy4(e.pos.as_ptr().add(2 * i0));
+        let prev = _mm_loadu_si128(e.prev.as_ptr().add(i0) as *const __m128i);
+        let next = _mm_loadu_si128(e.next.as_ptr().add(i0) as *const __m128i);
+        let beads = _mm_add_epi32(_mm_set1_epi32(i0 as i32), _mm_setr_epi32(0, 1, 2, 3));
+        let p = neighbours_along::<-1>(how, e.pos, i0, (xi, yi), prev, beads);
+        let n = neighbours_along::<1>(how, e.pos, i0, (xi, yi), next, beads);
+        (prev, next, beads, (xi, yi), p, n)
+    }
+}
+
+/// Bond damping of the beads `i0 .. i0 + 4` (both bonds),
+/// `damping_force(xp − xi, vp − vi, c) + damping_force(xn − xi, vn − vi,
+/// c)` with the velocities from `e.vel`, as `wide::damping_at` reads them,
+/// from the beads' prev, next and indices and the positions of the beads,
+/// their prevs and their nexts (in line: the loop holds them there).
+///
+/// # Safety
+/// As [`four`].
+#[allow(clippy::too_many_arguments)]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn damping4(
+    e: &Eight,
+    how: Fetch,
+    i0: usize,
+    (prev, next, beads): (__m128i, __m128i, __m128i),
+    (xi, yi): (__m256d, __m256d),
+    (xp, yp): (__m256d, __m256d),
+    (xn, yn): (__m256d, __m256d),
+) -> (__m256d, __m256d) {
+    // SAFETY: by the caller's contract.
+    unsafe {
+        let zero = _mm256_setzero_pd();
+        let (vx, vy) = load_xy4(e.vel.as_ptr().add(2 * i0));
+        let (vxp, vyp) = neighbours_along::<-1>(how, e.vel, i0, (vx, vy), prev, beads);
+        let (vxn, vyn) = neighbours_along::<1>(how, e.vel, i0, (vx, vy), next, beads);
+        let c = _mm256_set1_pd(e.bond_damping);
+        let damping = |(dx, dy): (__m256d, __m256d), (ux, uy): (__m256d, __m256d)| {
+            let r2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+            let dot = _mm256_add_pd(_mm256_mul_pd(ux, dx), _mm256_mul_pd(uy, dy));
+            let s = _mm256_div_pd(_mm256_mul_pd(c, dot), r2);
+            let ok = _mm256_cmp_pd::<_CMP_NEQ_UQ>(r2, zero);
+            (
+                keep(ok, _mm256_mul_pd(dx, s)),
+                keep(ok, _mm256_mul_pd(dy, s)),
+            )
+        };
+        let sub = |(ax, ay): (__m256d, __m256d), (bx, by): (__m256d, __m256d)| {
+            (_mm256_sub_pd(ax, bx), _mm256_sub_pd(ay, by))
+        };
+        let (dpx, dpy) = damping(sub((xp, yp), (xi, yi)), sub((vxp, vyp), (vx, vy)));
+        let (dnx, dny) = damping(sub((xn, yn), (xi, yi)), sub((vxn, vyn), (vx, vy)));
+        (_mm256_add_pd(dpx, dnx), _mm256_add_pd(dpy, dny))
+    }
+}
+
+/// Bending of the beads `i0 .. i0 + 4`, `−κ (b_{i−1} − 2 b_i + b_{i+1})`
+/// with `b_i = x_{i−1} − 2 x_i + x_{i+1}`, as `bending::force` orders it;
+/// Out of line, and reading the positions again, so that the loop without
+/// bending keeps its registers (measured: in line it slowed MODEL.md's
+/// step by about 5%).
+///
+/// # Safety
+/// As [`four`].
+#[inline(never)]
+#[target_feature(enable = "avx2")]
+unsafe fn bending4(e: &Eight, how: Fetch, i0: usize) -> (__m256d, __m256d) {
+    // SAFETY: by the caller's contract.
+    unsafe {
+        let (prev, next, beads, (xi, yi), (xp, yp), (xn, yn)) = along_ring(e, how, i0);
+        let (xpp, ypp) = second_along::<-1>(how, e, i0, prev, beads);
+        let (xnn, ynn) = second_along::<1>(how, e, i0, next, beads);
+        let two = _mm256_set1_pd(2.0);
+        let curvature = |a: __m256d, b: __m256d, c: __m256d| {
+            _mm256_add_pd(_mm256_sub_pd(a, _mm256_mul_pd(two, b)), c)
+        };
+        let kappa = _mm256_set1_pd(-e.bending);
+        let term =
+            |bm: __m256d, b0: __m256d, bp: __m256d| _mm256_mul_pd(kappa, curvature(bm, b0, bp));
+        (
+            term(
+                curvature(xpp, xp, xi),
+                curvature(xp, xi, xn),
+                curvature(xi, xn, xnn),
+            ),
+            term(
+                curvature(ypp, yp, yi),
+                curvature(yp, yi, yn),
+                curvature(yi, yn, ynn),
+            ),
+        )
+    }
+}
+
 /// `x` and `y` of the second bead along the ring from each of the beads
 /// `i0 .. i0 + 4` on the side `SHIFT` (−1: `prev[prev[i]]`, 1:
 /// `next[next[i]]`), whose first beads there are `first`: four
@@ -669,30 +786,17 @@ unsafe fn own_terms<const LOADS: bool>(
         };
 
         if sw.damping {
-            // `damping_force(xp − xi, vp − vi, c) + damping_force(xn − xi,
-            // vn − vi, c)`, the velocities from `e.vel` as `damping_at`
-            // reads them.
-            let (vx, vy) = load_xy4(e.vel.as_ptr().add(2 * i0));
-            let (vxp, vyp) = neighbours_along::<-1>(how, e.vel, i0, (vx, vy), prev, beads);
-            let (vxn, vyn) = neighbours_along::<1>(how, e.vel, i0, (vx, vy), next, beads);
-            let c = _mm256_set1_pd(e.bond_damping);
-            let damping = |(dx, dy): (__m256d, __m256d), (ux, uy): (__m256d, __m256d)| {
-                let r2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
-                let dot = _mm256_add_pd(_mm256_mul_pd(ux, dx), _mm256_mul_pd(uy, dy));
-                let s = _mm256_div_pd(_mm256_mul_pd(c, dot), r2);
-                let ok = _mm256_cmp_pd::<_CMP_NEQ_UQ>(r2, zero);
-                (
-                    keep(ok, _mm256_mul_pd(dx, s)),
-                    keep(ok, _mm256_mul_pd(dy, s)),
-                )
-            };
-            let sub = |(ax, ay): (__m256d, __m256d), (bx, by): (__m256d, __m256d)| {
-                (_mm256_sub_pd(ax, bx), _mm256_sub_pd(ay, by))
-            };
-            let (dpx, dpy) = damping(sub((xp, yp), (xi, yi)), sub((vxp, vyp), (vx, vy)));
-            let (dnx, dny) = damping(sub((xn, yn), (xi, yi)), sub((vxn, vyn), (vx, vy)));
-            fx = _mm256_add_pd(fx, _mm256_add_pd(dpx, dnx));
-            fy = _mm256_add_pd(fy, _mm256_add_pd(dpy, dny));
+            let (dx, dy) = damping4(
+                e,
+                how,
+                i0,
+                (prev, next, beads),
+                (xi, yi),
+                (xp, yp),
+                (xn, yn),
+            );
+            fx = _mm256_add_pd(fx, dx);
+            fy = _mm256_add_pd(fy, dy);
         }
 
         // Pressure: `0.5 P (s_y, −s_x)` with `s = x_next − x_prev`.
@@ -713,27 +817,7 @@ unsafe fn own_terms<const LOADS: bool>(
             fy = _mm256_add_pd(fy, _mm256_mul_pd(hp, neg(sx)));
         }
         if sw.bending {
-            // `−κ (b_{i−1} − 2 b_i + b_{i+1})`, `b_i = x_{i−1} − 2 x_i +
-            // x_{i+1}`, as `bending::force` orders it.
-            let (xpp, ypp) = second_along::<-1>(how, e, i0, prev, beads);
-            let (xnn, ynn) = second_along::<1>(how, e, i0, next, beads);
-            let two = _mm256_set1_pd(2.0);
-            let curvature = |a: __m256d, b: __m256d, c: __m256d| {
-                _mm256_add_pd(_mm256_sub_pd(a, _mm256_mul_pd(two, b)), c)
-            };
-            let kappa = _mm256_set1_pd(-e.bending);
-            let term =
-                |bm: __m256d, b0: __m256d, bp: __m256d| _mm256_mul_pd(kappa, curvature(bm, b0, bp));
-            let bx = term(
-                curvature(xpp, xp, xi),
-                curvature(xp, xi, xn),
-                curvature(xi, xn, xnn),
-            );
-            let by = term(
-                curvature(ypp, yp, yi),
-                curvature(yp, yi, yn),
-                curvature(yi, yn, ynn),
-            );
+            let (bx, by) = bending4(e, how, i0);
             fx = _mm256_add_pd(fx, bx);
             fy = _mm256_add_pd(fy, by);
         }
