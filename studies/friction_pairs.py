@@ -2,7 +2,8 @@
 """Claims 3, 5 and 6a seed by seed (docs/growth-study.md, "Friction and tissue size"):
 for each sweep over `contact.friction` = 0 and 20 (studies/friction-size-*.toml,
 studies/inclusion-pairs.toml), the μ = 20 run against the μ = 0 run of the same seed,
-at their last frame.
+at their last frame. A sweep with other grid keys (`mechanics.bending` in
+studies/friction-size-*.toml) gives one row per value of them.
 
     python3 studies/friction_pairs.py out/friction-size-16 out/friction-size-32 out/friction-size-64
     python3 studies/friction_pairs.py out/inclusion-pairs
@@ -37,11 +38,19 @@ MIN_TAIL_BINS = 5
 
 
 def pairs(out):
-    """The sweep's table, one row per seed with both runs' directories."""
+    """The sweep's tables, one per value of its grid keys other than
+    `contact.friction` (the columns of sweep.csv before `seed`), as
+    `(label, table)`: the label is the sweep's directory name, followed by the
+    other keys' values where there are any."""
     t = pd.read_csv(os.path.join(out, "sweep.csv"))
     if not (t["status"] == "completed").all():
         sys.exit(f"error: {out}: not every run is completed; run the sweep again to finish it")
-    return t
+    name = os.path.basename(os.path.normpath(out))
+    keys = [c for c in t.columns[: list(t.columns).index("seed")] if c != "contact.friction"]
+    if not keys:
+        return [(name, t)]
+    return [(name + " " + " ".join(f"{k}={v}" for k, v in zip(keys, vals if isinstance(vals, tuple) else (vals,))), g)
+            for vals, g in t.groupby(keys if len(keys) > 1 else keys[0], sort=True)]
 
 
 def tail_fit(forces, largest):
@@ -83,31 +92,31 @@ def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
     outs = sys.argv[1:]
-    tables = {out: pairs(out) for out in outs}
+    tables = [(out, label, t) for out in outs for label, t in pairs(out)]
     print("| sweep | cells at μ = 0 | count at μ = 20 [%] | fewer | porosity at μ = 20 − at μ = 0 | more porous | both (claim 3) | longest bond |")
     print("|---|---|---|---|---|---|---|---|")
-    for out, t in tables.items():
+    for out, label, t in tables:
         p = t.pivot(index="seed", columns="contact.friction", values=["cells.total", "porosity", "max_bond"])
         n0, n20 = p["cells.total"][0.0], p["cells.total"][20.0]
         dn = 100.0 * (n20 - n0) / n0
         dp = p["porosity"][20.0] - p["porosity"][0.0]
         fewer, porous = (n20 < n0), (dp > 0)
         k = len(n0)
-        print(f"| {os.path.basename(os.path.normpath(out))} | {n0.mean():.0f} | {dn.mean():+.2f} ± {dn.std():.2f} | "
+        print(f"| {label} | {n0.mean():.0f} | {dn.mean():+.2f} ± {dn.std():.2f} | "
               f"{fewer.sum()}/{k} | {dp.mean():+.4f} ± {dp.std():.4f} | {porous.sum()}/{k} | "
               f"{(fewer & porous).sum()}/{k} | {p['max_bond'].max().max():.3f} |")
     print()
     print("| sweep | exponential tail at μ = 0 | at μ = 20 | fewer high-force cells at μ = 20 | larger largest F_c at μ = 20 | claim 6a |")
     print("|---|---|---|---|---|---|")
-    for out, t in tables.items():
+    for out, label, t in tables:
         r = claim6a(out, t)
         k = len(r)
         cols = " | ".join(f"{int(c.sum())}/{k}" for c in r.T)
-        print(f"| {os.path.basename(os.path.normpath(out))} | {cols} | {int(r.all(axis=1).sum())}/{k} |")
+        print(f"| {label} | {cols} | {int(r.all(axis=1).sum())}/{k} |")
     print()
     print("| sweep | soft growth at μ = 0 | at μ = 20 | μ = 0 − μ = 20 | faster at μ = 0 |")
     print("|---|---|---|---|---|")
-    for out, t in tables.items():
+    for out, label, t in tables:
         g = {}
         for _, r in t.iterrows():
             ts = pd.read_csv(os.path.join(out, r["dir"], "timeseries.csv"))
@@ -116,7 +125,7 @@ def main():
         g0 = np.array([g[(s, 0.0)] for s in seeds])
         g20 = np.array([g[(s, 20.0)] for s in seeds])
         d = g0 - g20
-        print(f"| {os.path.basename(os.path.normpath(out))} | {g0.mean():.2f} ± {g0.std(ddof=1):.2f} | "
+        print(f"| {label} | {g0.mean():.2f} ± {g0.std(ddof=1):.2f} | "
               f"{g20.mean():.2f} ± {g20.std(ddof=1):.2f} | {d.mean():+.2f} ± {d.std(ddof=1):.2f} | {(d > 0).sum()}/{len(d)} |")
 
 
