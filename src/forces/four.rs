@@ -28,7 +28,7 @@ use super::wide::{Eight, Half, PairTable, noise_at, own_ring, wall_at};
 use super::{Fetch, FusedKick};
 use crate::avx2::{
     Images, bits, bits32, fetch_u32, fetch_xy, first_lanes, keep, load_xy4, narrow, neg, select,
-    store_xy4, wide,
+    split, store_xy4, wide,
 };
 use crate::model::Model;
 use crate::neighbours::{ENTRY_INDEX, NO_ENTRY, PARTNER, SAME_RING};
@@ -584,18 +584,47 @@ unsafe fn damping4(
 #[inline(never)]
 #[target_feature(enable = "avx2")]
 unsafe fn bending4(e: &Eight, how: Fetch, i0: usize) -> (__m256d, __m256d) {
-    // SAFETY: by the caller's contract.
+    let two = _mm256_set1_pd(2.0);
+    let curvature = |a: __m256d, b: __m256d, c: __m256d| {
+        _mm256_add_pd(_mm256_sub_pd(a, _mm256_mul_pd(two, b)), c)
+    };
+    let kappa = _mm256_set1_pd(-e.bending);
+    let term = |bm: __m256d, b0: __m256d, bp: __m256d| _mm256_mul_pd(kappa, curvature(bm, b0, bp));
+    // SAFETY: by the caller's contract; the loads below `i0 − 2 .. i0 + 6`
+    // are in bounds by the test before them.
     unsafe {
+        // Inside a ring (the four beads and two on either side consecutive
+        // along it, nearly always): the operations are the same on `x` and
+        // `y`, so they run on the positions as stored, `[x, y, x, y]`, two
+        // beads to a register, from five unaligned loads.
+        let beads = _mm_add_epi32(_mm_set1_epi32(i0 as i32), _mm_setr_epi32(0, 1, 2, 3));
+        if i0 >= 2 && i0 + 6 <= e.pos.len() / 2 {
+            let links =
+                |v: &[u32], at: usize| _mm_loadu_si128(v.as_ptr().add(at) as *const __m128i);
+            let is =
+                |v: __m128i, k: i32| _mm_cmpeq_epi32(v, _mm_add_epi32(beads, _mm_set1_epi32(k)));
+            let inside = _mm_and_si128(
+                _mm_and_si128(is(links(e.prev, i0), -1), is(links(e.prev, i0 - 1), -2)),
+                _mm_and_si128(is(links(e.next, i0), 1), is(links(e.next, i0 + 1), 2)),
+            );
+            if bits32(inside) == 0xf {
+                let at = |k: usize| {
+                    let q = e.pos.as_ptr().add(2 * (i0 + k - 2));
+                    (_mm256_loadu_pd(q), _mm256_loadu_pd(q.add(4)))
+                };
+                let (pp, p, c, n, nn) = (at(0), at(1), at(2), at(3), at(4));
+                let half = |pp: __m256d, p: __m256d, c: __m256d, n: __m256d, nn: __m256d| {
+                    term(curvature(pp, p, c), curvature(p, c, n), curvature(c, n, nn))
+                };
+                return split(
+                    half(pp.0, p.0, c.0, n.0, nn.0),
+                    half(pp.1, p.1, c.1, n.1, nn.1),
+                );
+            }
+        }
         let (prev, next, beads, (xi, yi), (xp, yp), (xn, yn)) = along_ring(e, how, i0);
         let (xpp, ypp) = second_along::<-1>(how, e, i0, prev, beads);
         let (xnn, ynn) = second_along::<1>(how, e, i0, next, beads);
-        let two = _mm256_set1_pd(2.0);
-        let curvature = |a: __m256d, b: __m256d, c: __m256d| {
-            _mm256_add_pd(_mm256_sub_pd(a, _mm256_mul_pd(two, b)), c)
-        };
-        let kappa = _mm256_set1_pd(-e.bending);
-        let term =
-            |bm: __m256d, b0: __m256d, bp: __m256d| _mm256_mul_pd(kappa, curvature(bm, b0, bp));
         (
             term(
                 curvature(xpp, xp, xi),
