@@ -170,6 +170,18 @@ enum Command {
         #[arg(long, default_value_t = 900)]
         width: u32,
     },
+    /// Judge the paper's friction claims (3, 4, 6) on two runs at their last
+    /// frames: the first read as μ = 0, the second as μ = 20; prints the claims
+    /// as a Markdown table (or JSON).
+    Compare {
+        /// The run read as μ = 0 (its output directory).
+        mu0: PathBuf,
+        /// The run read as μ = 20.
+        mu20: PathBuf,
+        /// Print the claims as JSON instead.
+        #[arg(long)]
+        json: bool,
+    },
     /// Draw snapshots of frames of a run (PNG and SVG), or a movie of them.
     Render {
         /// The run's output directory.
@@ -471,6 +483,25 @@ fn main() -> ExitCode {
                         c.frames,
                         files.join(", ")
                     );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(1)
+                }
+            }
+        }
+        Command::Compare { mu0, mu20, json } => {
+            match cedem::analysis::compare::friction_claims(&mu0, &mu20) {
+                Ok(c) if json => {
+                    println!(
+                        "{}",
+                        serde_json::to_string_pretty(&c).expect("claims serialise")
+                    );
+                    ExitCode::SUCCESS
+                }
+                Ok(c) => {
+                    print!("{}", cedem::analysis::claims::table(&c));
                     ExitCode::SUCCESS
                 }
                 Err(e) => {

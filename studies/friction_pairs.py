@@ -13,28 +13,27 @@ Prints three Markdown tables, one row per sweep:
 - claim 3: the mean cell count at μ = 0, the change in the count at μ = 20 (mean ±
   sd over seeds, percent) and on how many seeds it is fewer, the change in porosity
   and on how many seeds it is larger, on how many both, and the longest bond;
-- claim 6a: on how many seeds each part of its criterion holds (src/analysis/claims.rs:
-  all cells' F_c in 25 bins from 0 to the largest of both runs; the least-squares
-  line of ln(count) over the non-empty bins from the fullest on, R² ≥ 0.9 over ≥ 5
-  bins with a decay; a smaller fraction of cells above the 90th percentile of μ = 0
-  at μ = 20; a larger largest F_c at μ = 20) and the whole claim. On the five
-  `mixture-10cycles` pairs of studies/division-interval.toml at T_div = 0.03 this
-  gives report.md's numbers (R², bins, fractions, maxima);
+- claim 6a: on how many seeds each part of its criterion holds and the whole
+  claim, as `cedem compare` judges the pair (src/analysis/claims.rs: all cells'
+  F_c in 25 bins from 0 to the largest of both runs; an exponential tail at each
+  μ; a smaller fraction of cells above the 90th percentile of μ = 0 at μ = 20; a
+  larger largest F_c at μ = 20);
 - claim 5's friction part: the soft cells' growth factor N_soft(end)/N_soft(0) at
   each μ (mean ± sd), their difference, and on how many seeds it is larger at μ = 0.
 
-The forces are those of each run's cells.csv. Needs pandas.
+`--cedem` names the binary (default: target/release/cedem). Needs pandas.
 """
 
+import argparse
+import json
 import os
+import subprocess
 import sys
 
 import numpy as np
 import pandas as pd
 
-FORCE_BINS = 25
-MIN_R2 = 0.9
-MIN_TAIL_BINS = 5
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def pairs(out):
@@ -53,45 +52,34 @@ def pairs(out):
             for vals, g in t.groupby(keys if len(keys) > 1 else keys[0], sort=True)]
 
 
-def tail_fit(forces, largest):
-    """(R², bins, decay) of claim 6's exponential tail fit."""
-    width = largest * (1.0 + 1e-9) / FORCE_BINS
-    counts = np.bincount(np.floor(forces / width).astype(int), minlength=FORCE_BINS)[:FORCE_BINS]
-    mode = int(np.argmax(counts))
-    k = [i for i in range(mode, FORCE_BINS) if counts[i] > 0]
-    if len(k) < 3:
-        return float("nan"), len(k), float("nan")
-    x = (np.array(k) + 0.5) * width
-    y = np.log(counts[k])
-    slope, icept = np.polyfit(x, y, 1)
-    r2 = 1.0 - ((y - (icept + slope * x)) ** 2).sum() / ((y - y.mean()) ** 2).sum()
-    return r2, len(k), -slope
-
-
-def claim6a(out, t):
-    """Per seed: whether each part of claim 6a holds."""
+def claim6a(cedem, out, t):
+    """Per seed: whether each part of claim 6a holds, as `cedem compare` judges
+    the μ = 0 run against the μ = 20 run (its claim 6: both tails, the fraction
+    of high-force cells, the largest force)."""
     rows = []
     for seed in sorted(t["seed"].unique()):
-        f = {}
-        for mu in (0.0, 20.0):
-            d = t[(t["seed"] == seed) & (t["contact.friction"] == mu)]["dir"].iloc[0]
-            f[mu] = pd.read_csv(os.path.join(out, d, "cells.csv"))["contact_force"].to_numpy()
-        largest = max(f[0.0].max(), f[20.0].max())
-        tails = []
-        for mu in (0.0, 20.0):
-            r2, bins, decay = tail_fit(f[mu], largest)
-            tails.append(bool(r2 >= MIN_R2 and bins >= MIN_TAIL_BINS and decay > 0))
-        q = np.quantile(f[0.0], 0.9)
-        fewer = (f[20.0] > q).mean() < (f[0.0] > q).mean()
-        larger = f[20.0].max() > f[0.0].max()
-        rows.append(tails + [bool(fewer), bool(larger)])
+        d = {mu: os.path.join(out, t[(t["seed"] == seed) & (t["contact.friction"] == mu)]["dir"].iloc[0])
+             for mu in (0.0, 20.0)}
+        r = subprocess.run([cedem, "compare", "--json", "--quiet", d[0.0], d[20.0]],
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            sys.exit(f"error: cedem compare {d[0.0]} {d[20.0]}: {r.stderr.strip()}")
+        c = next(c for c in json.loads(r.stdout) if c["id"] == "6")
+        parts = [p for p in c["measured"].split("; ") if p.endswith("✓") or p.endswith("✗")]
+        if len(parts) != 4:
+            sys.exit(f"error: claim 6 of {d[0.0]} and {d[20.0]} has {len(parts)} parts, not 4: {c['measured']}")
+        rows.append([p.endswith("✓") for p in parts])
     return np.array(rows)
 
 
 def main():
-    if len(sys.argv) < 2:
-        sys.exit(__doc__)
-    outs = sys.argv[1:]
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("sweeps", nargs="+", help="cedem sweep output directories")
+    p.add_argument("--cedem", default=os.path.join(ROOT, "target", "release", "cedem"), help="the cedem binary")
+    args = p.parse_args()
+    if not os.path.isfile(args.cedem):
+        sys.exit(f"error: no cedem binary at {args.cedem}; run `cargo build --release` or give --cedem")
+    outs = args.sweeps
     tables = [(out, label, t) for out in outs for label, t in pairs(out)]
     print("| sweep | cells at μ = 0 | count at μ = 20 [%] | fewer | porosity at μ = 20 − at μ = 0 | more porous | both (claim 3) | longest bond |")
     print("|---|---|---|---|---|---|---|---|")
@@ -109,7 +97,7 @@ def main():
     print("| sweep | exponential tail at μ = 0 | at μ = 20 | fewer high-force cells at μ = 20 | larger largest F_c at μ = 20 | claim 6a |")
     print("|---|---|---|---|---|---|")
     for out, label, t in tables:
-        r = claim6a(out, t)
+        r = claim6a(args.cedem, out, t)
         k = len(r)
         cols = " | ".join(f"{int(c.sum())}/{k}" for c in r.T)
         print(f"| {label} | {cols} | {int(r.all(axis=1).sum())}/{k} |")

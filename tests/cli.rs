@@ -491,3 +491,81 @@ fn a_frame_at_a_division_check_shows_the_tissue_before_the_check() {
     assert_eq!(final_cells.lines().count(), 2, "{final_cells}");
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn compare_judges_the_friction_claims_on_two_runs() {
+    // One small mixture run to t = 0.06 and the same run to t = 0.12: the
+    // longer one has more cells and covers more, so read as μ = 0 against
+    // the shorter as μ = 20 claim 3 holds, and read the other way it fails;
+    // a run against itself has no fewer cells.
+    let base = scratch("compare");
+    let run = |name: &str, duration: &str| {
+        let dir = base.join(name);
+        let o = cedem(&[
+            "run",
+            "scenarios/mixture.toml",
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+            "--set",
+            "domain.size=[6.0, 6.0]",
+            "--set",
+            "initial.count=12",
+            "--set",
+            &format!("run.duration={duration}"),
+            "--set",
+            "run.output_interval=0.03",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let s: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+        (dir, s["cells"]["total"].as_u64().unwrap())
+    };
+    let (short, n_short) = run("short", "0.06");
+    let (long, n_long) = run("long", "0.12");
+    assert!(
+        n_long > n_short,
+        "{n_long} cells after 0.12, {n_short} after 0.06"
+    );
+    let claims = |a: &Path, b: &Path| -> Vec<serde_json::Value> {
+        let o = cedem(&[
+            "compare",
+            "--json",
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let claim3 = |c: &[serde_json::Value]| c.iter().find(|c| c["id"] == "3").unwrap().clone();
+    let c = claims(&long, &short);
+    assert_eq!(
+        c.iter()
+            .map(|c| c["id"].as_str().unwrap())
+            .collect::<Vec<_>>(),
+        ["3", "4", "6"]
+    );
+    let c3 = claim3(&c);
+    assert!(
+        c3["measured"]
+            .as_str()
+            .unwrap()
+            .starts_with(&format!("N {n_short} (μ=20) vs {n_long} (μ=0) ✓")),
+        "{}",
+        c3["measured"]
+    );
+    assert_eq!(c3["holds"], true);
+    assert_eq!(claim3(&claims(&short, &long))["holds"], false);
+    assert_eq!(claim3(&claims(&long, &long))["holds"], false);
+    // The table, and a clear error for a directory that is not a run.
+    let o = cedem(&["compare", long.to_str().unwrap(), short.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("| 3 | After 10 division cycles"));
+    let o = cedem(&[
+        "compare",
+        long.to_str().unwrap(),
+        base.join("none").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("none"));
+    let _ = std::fs::remove_dir_all(&base);
+}

@@ -11,6 +11,7 @@
 
 pub mod analyze;
 pub mod claims;
+pub mod compare;
 pub mod contacts;
 pub mod dist;
 pub mod epithelia;
