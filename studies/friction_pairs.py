@@ -48,8 +48,9 @@ def pairs(out):
     keys = [c for c in t.columns[: list(t.columns).index("seed")] if c != "contact.friction"]
     if not keys:
         return [(name, t)]
-    return [(name + " " + " ".join(f"{k}={v}" for k, v in zip(keys, vals if isinstance(vals, tuple) else (vals,))), g)
-            for vals, g in t.groupby(keys if len(keys) > 1 else keys[0], sort=True)]
+    # Grouped by a list, pandas gives each group's values as a tuple.
+    return [(name + " " + " ".join(f"{k}={v}" for k, v in zip(keys, vals)), g)
+            for vals, g in t.groupby(keys, sort=True)]
 
 
 def claim6a(cedem, out, t):

@@ -20,7 +20,10 @@ same command again goes on where it stopped. Written into OUT:
   fraction of seeds on which it holds and the run is clean, the fraction of
   clean seeds, and the mean fraction of each claim's parts (its ✓ and ✗) that
   hold; where the study names the seeds its numbers were tuned on
-  (``tuned = [...]``), the same again over the other seeds alone.
+  (``tuned = [...]``), the same again over the other seeds alone;
+  ``summary.md`` ends with friction's effects per point, seed by seed (the
+  cell count and porosity of claim 3, the tumour's growth of claim 5, whose
+  numbers ``study.csv`` also holds).
 
 Needs pandas. ``--cedem`` names the binary (default: target/release/cedem, built
 by ``cargo build --release``).
@@ -28,6 +31,7 @@ by ``cargo build --release``).
 
 import argparse
 import json
+import re
 import os
 import subprocess
 import sys
@@ -119,9 +123,24 @@ def row(point, seed, d, code):
         for t in ("soft", "stiff"):
             r[f"deaths_{t}_inclusion_{mu}"] = by_type.get(t, 0)
     m = {c["id"]: c["measured"] for c in j["claims"]}
+    # Friction's effects, μ = 20 against μ = 0, from claims 3 and 5's parts.
+    for key, pattern, text in FRICTION:
+        hit = re.search(pattern, m.get(text, ""))
+        if hit:
+            first, second = (f"{key}_mu0", f"{key}_mu20") if key == "growth" else (f"{key}_mu20", f"{key}_mu0")
+            r[first], r[second] = float(hit[1]), float(hit[2])
     r["measured_1"] = m.get("1", "")
     r["measured_2"] = m.get("2", "")
     return r
+
+
+# (column, pattern, claim): the numbers of claim 3's parts (μ = 20 first) and of
+# claim 5's growth part (μ = 0 first).
+FRICTION = [
+    ("cells", r"N (\d+) \(μ=20\) vs (\d+) \(μ=0\)", "3"),
+    ("porosity", r"porosity ([0-9.e+-]+) \(μ=20\) vs ([0-9.e+-]+) \(μ=0\)", "3"),
+    ("growth", r"soft growth ×([0-9.e+-]+) \(μ=0\) vs ×([0-9.e+-]+) \(μ=20\)", "5"),
+]
 
 
 def summarise(df, which="all"):
@@ -139,7 +158,32 @@ def summarise(df, which="all"):
     return pd.DataFrame(rows)
 
 
-def markdown(summary, spec_path, spec):
+def friction_table(df):
+    """Per point, friction's effects seed by seed (mean ± sd over the seeds):
+    the cell count at 10 cycles, its change at μ = 20 and on how many seeds it is
+    lower, the change in porosity and on how many seeds it is larger, and the
+    tumour's growth factor at each μ and on how many seeds it is larger at μ = 0."""
+    if "cells_mu0" not in df:
+        return []
+    lines = ["Friction's effects, μ = 20 against μ = 0 seed by seed (mean ± sd over the seeds):", "",
+             "| point | seeds | cells at μ = 0 | porosity at μ = 0 | count at μ = 20 [%] | fewer | "
+             "porosity, μ = 20 − μ = 0 | more porous | tumour ×, μ = 0 / μ = 20 | faster at μ = 0 |",
+             "|" + "---|" * 10]
+    for point, g in df.groupby("point", sort=False):
+        g = g.dropna(subset=["cells_mu0", "cells_mu20", "porosity_mu0", "porosity_mu20", "growth_mu0", "growth_mu20"])
+        if g.empty:
+            continue
+        dn = 100.0 * (g["cells_mu20"] / g["cells_mu0"] - 1.0)
+        dp = g["porosity_mu20"] - g["porosity_mu0"]
+        k = len(g)
+        lines.append(f"| `{point}` | {k} | {g['cells_mu0'].mean():.0f} | {g['porosity_mu0'].mean():.3f} | "
+                     f"{dn.mean():+.2f} ± {dn.std():.2f} | {(dn < 0).sum()}/{k} | {dp.mean():+.3f} ± {dp.std():.3f} | "
+                     f"{(dp > 0).sum()}/{k} | {g['growth_mu0'].mean():.2f} / {g['growth_mu20'].mean():.2f} | "
+                     f"{(g['growth_mu0'] > g['growth_mu20']).sum()}/{k} |")
+    return lines + [""]
+
+
+def markdown(summary, spec_path, spec, df):
     head = ["point", "seeds", "clean"] + [f"claim {c}" for c in CLAIMS]
     tuned = spec.get("tuned", [])
     note = f" (`all`: seeds {spec['seeds']}; `held out`: all but the tuned {tuned})" if tuned else ""
@@ -153,6 +197,7 @@ def markdown(summary, spec_path, spec):
                 "–" if pd.isna(s[f"{key}_{c}"]) else f"{s[f'{key}_{c}']:.2f}" for c in CLAIMS]
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
+    lines += friction_table(df)
     return "\n".join(lines)
 
 
@@ -185,8 +230,8 @@ def main(argv=None):
             "point", key=lambda c: c.map({p["name"]: i for i, p in enumerate(spec["point"])}), kind="stable")
     summary.to_csv(os.path.join(args.out, "summary.csv"), index=False)
     with open(os.path.join(args.out, "summary.md"), "w") as f:
-        f.write(markdown(summary, args.spec, spec))
-    print(markdown(summary, args.spec, spec))
+        f.write(markdown(summary, args.spec, spec, df))
+    print(markdown(summary, args.spec, spec, df))
     return 0 if (df["exit"] == 0).all() else 1
 
 

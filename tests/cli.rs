@@ -12,6 +12,18 @@ fn cedem(args: &[&str]) -> Output {
         .expect("the cedem binary runs")
 }
 
+/// `cedem run scenarios/mixture.toml --out OUT` with the arguments `extra`.
+fn run_mixture(out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "run",
+        "scenarios/mixture.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    cedem(&args)
+}
+
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("cedem-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -416,16 +428,10 @@ fn keys_lists_every_scenario_key() {
 #[test]
 fn a_blow_up_names_the_parameter_and_keeps_the_last_good_state() {
     let out = scratch("blowup");
-    let o = cedem(&[
-        "run",
-        "scenarios/mixture.toml",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
-        "run.dt=0.003",
-        "--set",
-        "run.duration=0.3",
-    ]);
+    let o = run_mixture(
+        &out,
+        &["--set", "run.dt=0.003", "--set", "run.duration=0.3"],
+    );
     assert_eq!(o.status.code(), Some(3));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("run.dt") && err.contains("blow-up"), "{err}");
@@ -447,24 +453,23 @@ fn a_frame_at_a_division_check_shows_the_tissue_before_the_check() {
     let out = scratch("frame-at-check");
     // One stiff cell past A_div, a frame and a division check every 0.01.
     let run_to = |duration: &str| {
-        let o = cedem(&[
-            "run",
-            "scenarios/mixture.toml",
-            "--out",
-            out.to_str().unwrap(),
-            "--set",
-            "initial.kind=\"single\"",
-            "--set",
-            "initial.area=1.05",
-            "--set",
-            &format!("run.duration={duration}"),
-            "--set",
-            "run.output_interval=0.01",
-            "--set",
-            "division.interval=0.01",
-            "--threads",
-            "1",
-        ]);
+        let o = run_mixture(
+            &out,
+            &[
+                "--set",
+                "initial.kind=\"single\"",
+                "--set",
+                "initial.area=1.05",
+                "--set",
+                &format!("run.duration={duration}"),
+                "--set",
+                "run.output_interval=0.01",
+                "--set",
+                "division.interval=0.01",
+                "--threads",
+                "1",
+            ],
+        );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     };
     run_to("0.02");
@@ -501,21 +506,20 @@ fn compare_judges_the_friction_claims_on_two_runs() {
     let base = scratch("compare");
     let run = |name: &str, duration: &str| {
         let dir = base.join(name);
-        let o = cedem(&[
-            "run",
-            "scenarios/mixture.toml",
-            "--out",
-            dir.to_str().unwrap(),
-            "--quiet",
-            "--set",
-            "domain.size=[6.0, 6.0]",
-            "--set",
-            "initial.count=12",
-            "--set",
-            &format!("run.duration={duration}"),
-            "--set",
-            "run.output_interval=0.03",
-        ]);
+        let o = run_mixture(
+            &dir,
+            &[
+                "--quiet",
+                "--set",
+                "domain.size=[6.0, 6.0]",
+                "--set",
+                "initial.count=12",
+                "--set",
+                &format!("run.duration={duration}"),
+                "--set",
+                "run.output_interval=0.03",
+            ],
+        );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let s: serde_json::Value =
             serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();

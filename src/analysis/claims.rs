@@ -27,7 +27,17 @@ pub struct Measured<'a> {
     pub frame: &'a Frame,
 }
 
-impl Measured<'_> {
+impl<'a> Measured<'a> {
+    /// A frame of the run read back as `data`, named `run`.
+    pub fn of(run: &'a str, data: &'a super::read::RunData, frame: &'a Frame) -> Self {
+        Measured {
+            run,
+            seed: data.scenario.run.seed,
+            model: &data.model,
+            frame,
+        }
+    }
+
     fn tag(&self) -> String {
         format!(
             "{} (seed {}, t = {})",

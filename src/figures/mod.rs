@@ -385,12 +385,7 @@ struct Loaded {
 
 impl Loaded {
     fn measured(&self) -> Measured<'_> {
-        Measured {
-            run: self.name,
-            seed: self.run.scenario.run.seed,
-            model: &self.run.model,
-            frame: &self.at.frame,
-        }
+        Measured::of(self.name, &self.run, &self.at.frame)
     }
 }
 

@@ -15,9 +15,9 @@
 //!
 //! Unlike [`super::wide`], bond damping and bending are computed in the
 //! lanes too (the stiff/soft scenario files turn both on): bending reads
-//! each bead's second neighbours along its ring, four consecutive beads
-//! in one load away from a ring's ends. Walls and noise are added lane by
-//! lane with their scalar formulas.
+//! each bead's second neighbours along its ring, inside a ring on the
+//! positions as stored from five unaligned loads ([`bending4`]). Walls and
+//! noise are added lane by lane with their scalar formulas.
 //!
 //! What AVX2 lacks against AVX-512 is mask registers: a mask here is a
 //! register of all-ones or all-zeros lanes ([`crate::avx2`]), a masked add
@@ -574,7 +574,7 @@ unsafe fn damping4(
 }
 
 /// Bending of the beads `i0 .. i0 + 4`, `−κ (b_{i−1} − 2 b_i + b_{i+1})`
-/// with `b_i = x_{i−1} − 2 x_i + x_{i+1}`, as `bending::force` orders it;
+/// with `b_i = x_{i−1} − 2 x_i + x_{i+1}`, as `bending::force` orders it.
 /// Out of line, and reading the positions again, so that the loop without
 /// bending keeps its registers (measured: in line it slowed MODEL.md's
 /// step by about 5%).
@@ -643,8 +643,10 @@ unsafe fn bending4(e: &Eight, how: Fetch, i0: usize) -> (__m256d, __m256d) {
 /// `x` and `y` of the second bead along the ring from each of the beads
 /// `i0 .. i0 + 4` on the side `SHIFT` (−1: `prev[prev[i]]`, 1:
 /// `next[next[i]]`), whose first beads there are `first`: four
-/// consecutive beads in one load where the four and their neighbours lie
-/// along one ring (nearly always), else fetched `how`.
+/// consecutive beads in one load where the four and their neighbours on
+/// that side lie along one ring (near a ring's end, the side away from
+/// it), else fetched `how`. [`bending4`] takes it only where its in-ring
+/// path does not apply.
 ///
 /// # Safety
 /// As [`four`]; `first` must be the four beads' `prev` (`SHIFT = −1`) or
