@@ -3,13 +3,13 @@
 
 use cedem::config::{self, ConfigError, Scenario};
 use cedem::runner::{self, Outcome, RunOptions};
-use cedem::sweep::{Sweep, SweepError};
 use clap::{Parser, Subcommand};
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+
+mod cli;
 
 /// CeDEM: a 2D cellular discrete element model of proliferating tissue.
 #[derive(Parser)]
@@ -310,9 +310,9 @@ fn main() -> ExitCode {
                 cedem::forces::Contacts::Skip
             };
             let run = if growing {
-                bench_growing(&base, beads, steps, threads, terms, contacts)
+                cli::bench::bench_growing(&base, beads, steps, threads, terms, contacts)
             } else {
-                bench(&base, beads, steps, threads, terms, contacts)
+                cli::bench::bench(&base, beads, steps, threads, terms, contacts)
             };
             match run {
                 Ok(line) => {
@@ -594,15 +594,15 @@ fn main() -> ExitCode {
                 stop,
             };
             match (spec, report) {
-                (_, Some(dir)) => sweep_report(&dir),
+                (_, Some(dir)) => cli::sweep::sweep_report(&dir),
                 (Some(spec), None) => {
                     let out = out.unwrap_or_else(|| {
                         PathBuf::from("out").join(spec.file_stem().unwrap_or_default())
                     });
                     if dry_run {
-                        sweep_dry_run(&spec, &out)
+                        cli::sweep::sweep_dry_run(&spec, &out)
                     } else {
-                        sweep(&spec, &out, &opts)
+                        cli::sweep::sweep(&spec, &out, &opts)
                     }
                 }
                 (None, None) => unreachable!("clap requires SPEC or --report"),
@@ -727,7 +727,7 @@ fn base_scenario(path: Option<&Path>) -> Result<Scenario, ExitCode> {
 
 /// Prints scenario (or sweep spec) errors, each naming its file, line and
 /// key with the snippet of the file; returns exit status 2.
-fn report_config_errors(errors: Vec<ConfigError>) -> ExitCode {
+pub(crate) fn report_config_errors(errors: Vec<ConfigError>) -> ExitCode {
     for e in errors {
         if e.line.is_some() {
             // The report's first line names file, line and key; then the snippet.
@@ -740,141 +740,6 @@ fn report_config_errors(errors: Vec<ConfigError>) -> ExitCode {
         }
     }
     ExitCode::from(2)
-}
-
-/// The exit status of a sweep that could not start, after saying why.
-fn sweep_refused(e: SweepError) -> ExitCode {
-    match e {
-        SweepError::Invalid(errors) => report_config_errors(errors),
-        SweepError::Refused(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(2)
-        }
-        SweepError::Failed(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(1)
-        }
-    }
-}
-
-/// `cedem sweep SPEC`: runs what is left of the sweep into `out`.
-fn sweep(spec: &Path, out: &Path, opts: &cedem::sweep::drive::HereOptions) -> ExitCode {
-    let mut sw = match Sweep::open(spec, out) {
-        Ok(s) => s,
-        Err(e) => return sweep_refused(e),
-    };
-    let stopped = match sw.run_here(opts) {
-        Ok(stopped) => stopped,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(1);
-        }
-    };
-    let c = sw.counts();
-    let table = out.join(cedem::sweep::table::SWEEP_CSV);
-    if stopped && c.unfinished > 0 {
-        eprintln!(
-            "interrupted: {} of {} runs finished; the stopped runs hold a checkpoint of the state \
-             at the stop and {} what is done; run the same command again to go on",
-            c.finished,
-            c.total,
-            table.display()
-        );
-        return ExitCode::from(130);
-    }
-    tracing::info!(
-        "sweep {}: {} of {} runs finished, {} failed; tables in {} and {}, plots in {}",
-        out.display(),
-        c.finished,
-        c.total,
-        c.failed.len(),
-        table.display(),
-        out.join(cedem::sweep::table::AGGREGATE_CSV).display(),
-        out.join(cedem::sweep::plots::PLOTS_DIR).display()
-    );
-    if c.unfinished > 0 {
-        // Not stopped, yet not run: a run directory that could not be used
-        // (its error was logged as it happened).
-        eprintln!(
-            "error: {} of {} runs could not run (see the messages above); {} holds what is done",
-            c.unfinished,
-            c.total,
-            table.display()
-        );
-        return ExitCode::from(1);
-    }
-    if c.failed.is_empty() {
-        return ExitCode::SUCCESS;
-    }
-    for (name, why) in c.failed.iter().take(10) {
-        eprintln!("failed: runs/{name}: {why}");
-    }
-    if c.failed.len() > 10 {
-        eprintln!(
-            "failed: … and {} more (see the status column of {})",
-            c.failed.len() - 10,
-            table.display()
-        );
-    }
-    eprintln!(
-        "error: {} of {} runs failed; `cedem sweep {} --out {} --retry-failed` starts them again",
-        c.failed.len(),
-        c.total,
-        spec.display(),
-        out.display()
-    );
-    ExitCode::from(1)
-}
-
-/// `cedem sweep SPEC --dry-run`: checks everything a sweep checks before it
-/// starts, lists the runs with their state and overrides, writes nothing.
-fn sweep_dry_run(spec: &Path, out: &Path) -> ExitCode {
-    use cedem::sweep::{plan::Plan, run::RunState, spec::Spec};
-    let plan = match Spec::read(spec).and_then(|s| Plan::new(s, out)) {
-        Ok(p) => p,
-        Err(e) => return report_config_errors(e),
-    };
-    if let Err(e) = plan.resolve() {
-        return report_config_errors(e);
-    }
-    let mut stdout = std::io::stdout().lock();
-    for run in &plan.runs {
-        let state = RunState::of(&plan.dir(run));
-        let set: Vec<String> = run.overrides.iter().map(|o| format!("--set {o}")).collect();
-        let line = format!(
-            "{}: {}: {}",
-            plan.dir(run).display(),
-            state.name(),
-            set.join(" ")
-        );
-        // A closed pipe (`| head`) ends the listing.
-        if writeln!(stdout, "{line}").is_err() {
-            return ExitCode::SUCCESS;
-        }
-    }
-    tracing::info!("{}: {} runs, ok", spec.display(), plan.runs.len());
-    ExitCode::SUCCESS
-}
-
-/// `cedem sweep --report DIR`: the tables and plots again, from the runs.
-fn sweep_report(dir: &Path) -> ExitCode {
-    let sw = match Sweep::report(dir) {
-        Ok(s) => s,
-        Err(e) => return sweep_refused(e),
-    };
-    if let Err(e) = sw.write_tables(true) {
-        eprintln!("error: {e}");
-        return ExitCode::from(1);
-    }
-    let c = sw.counts();
-    tracing::info!(
-        "sweep {}: {} of {} runs finished, {} failed; tables and plots written again",
-        dir.display(),
-        c.finished,
-        c.total,
-        c.failed.len()
-    );
-    ExitCode::SUCCESS
 }
 
 /// Loads and validates a scenario, including its initial state; prints the
@@ -890,106 +755,4 @@ fn load(path: &Path, set: &[String]) -> Result<Scenario, ExitCode> {
         return Err(report(vec![err]));
     }
     Ok(s)
-}
-
-/// Which force loop a simulation's step takes, for the bench report (and
-/// for the lane loops, how they fetch scattered values).
-fn force_loop(sim: &cedem::simulation::Simulation) -> String {
-    use cedem::forces::ForceLoop;
-    let how =
-        cedem::forces::force_loop(&sim.model, &sim.neighbours, sim.tissue.n_beads(), sim.terms);
-    match how {
-        ForceLoop::Bead => how.name().into(),
-        _ => format!("{}, {}", how.name(), sim.terms.fetching().name()),
-    }
-}
-
-/// Steps of each turn of `cedem bench --growing`'s growing and static runs.
-const TURN: u64 = 50;
-
-/// Runs `cedem bench --growing`: a growing tissue and the static step on a
-/// confluent tissue of the growing one's final size, in turns of [`TURN`]
-/// steps, then the grown tissue itself with division off.
-fn bench_growing(
-    base: &Scenario,
-    beads: usize,
-    steps: u64,
-    threads: usize,
-    terms: cedem::forces::Terms,
-    contacts: cedem::forces::Contacts,
-) -> Result<String, String> {
-    use cedem::bench::{time_growth_in_turns, time_steps};
-    let pool = runner::pool(threads)?;
-    pool.install(|| {
-        let run = time_growth_in_turns(base, beads, steps, terms, TURN, contacts)?;
-        let (growth, stat, fixed, mut sim) = (run.growth, run.fixed_timing, run.fixed, run.grown);
-        // The grown tissue itself with division off: the same contacts and
-        // motion, without the division checks, new rings and re-sorts.
-        sim.steps_per_division = u64::MAX;
-        let grown = time_steps(&mut sim, steps / 4, 0, contacts)?;
-        let line = serde_json::json!({
-            "threads": rayon::current_num_threads(),
-            "steps": steps,
-            "turn": TURN,
-            "contacts": contacts_name(contacts),
-            "growing": growth,
-            "static": { "beads": fixed.tissue.n_beads(), "bead_steps_per_second": stat.bead_steps_per_second },
-            "growing_over_static": growth.bead_steps_per_second / stat.bead_steps_per_second,
-            "growing_rebuild_share": growth.rebuild_seconds / growth.seconds.max(1e-12),
-            "grown_without_division": {
-                "beads": sim.tissue.n_beads(),
-                "bead_steps_per_second": grown.bead_steps_per_second,
-                "pairs_in_range_per_bead": cedem::bench::list_occupancy(&sim).1,
-            },
-            "static_pairs_in_range_per_bead": cedem::bench::list_occupancy(&fixed).1,
-            "growing_over_grown_without_division": growth.bead_steps_per_second / grown.bead_steps_per_second,
-            "force_loop": force_loop(&fixed),
-            "version": cedem::VERSION,
-        });
-        Ok(line.to_string())
-    })
-}
-
-/// How the benchmark's steps treat the contact forces, for its JSON line.
-fn contacts_name(contacts: cedem::forces::Contacts) -> &'static str {
-    match contacts {
-        cedem::forces::Contacts::Record => "recorded every step",
-        cedem::forces::Contacts::Skip => "skipped (as between frames)",
-    }
-}
-
-/// Runs `cedem bench`: all terms, then friction and pressure off.
-fn bench(
-    base: &Scenario,
-    beads: usize,
-    steps: u64,
-    threads: usize,
-    terms: cedem::forces::Terms,
-    contacts: cedem::forces::Contacts,
-) -> Result<String, String> {
-    use cedem::bench::{list_occupancy, peak_rss_bytes, time_confluent, time_steps, warmup_for};
-    let pool = runner::pool(threads)?;
-    pool.install(|| {
-        let (mut sim, full) = time_confluent(base, beads, steps, terms, contacts)?;
-        sim.set_terms(terms.without_friction_pressure());
-        let bare = time_steps(&mut sim, steps, warmup_for(steps), contacts)?;
-        let (entries, in_range) = list_occupancy(&sim);
-        let line = serde_json::json!({
-            "beads": sim.tissue.n_beads(),
-            "cells": sim.n_cells(),
-            "steps": steps,
-            "threads": rayon::current_num_threads(),
-            "contacts": contacts_name(contacts),
-            "seconds": full.seconds,
-            "bead_steps_per_second": full.bead_steps_per_second,
-            "without_friction_pressure": bare,
-            "peak_rss_bytes": peak_rss_bytes(),
-            "neighbour_rebuilds": sim.neighbours.rebuilds,
-            "list_entries_per_bead": entries,
-            "pairs_in_range_per_bead": in_range,
-            "force_loop": force_loop(&sim),
-            "version": cedem::VERSION,
-        });
-        Ok(line.to_string())
-    })
 }

@@ -1,0 +1,106 @@
+//! `cedem bench`: the JSON lines of the confluent and growing benchmarks.
+
+use cedem::config::Scenario;
+use cedem::runner;
+
+/// Which force loop a simulation's step takes, for the bench report (and
+/// for the lane loops, how they fetch scattered values).
+fn force_loop(sim: &cedem::simulation::Simulation) -> String {
+    use cedem::forces::ForceLoop;
+    let how =
+        cedem::forces::force_loop(&sim.model, &sim.neighbours, sim.tissue.n_beads(), sim.terms);
+    match how {
+        ForceLoop::Bead => how.name().into(),
+        _ => format!("{}, {}", how.name(), sim.terms.fetching().name()),
+    }
+}
+
+/// Steps of each turn of `cedem bench --growing`'s growing and static runs.
+const TURN: u64 = 50;
+
+/// Runs `cedem bench --growing`: a growing tissue and the static step on a
+/// confluent tissue of the growing one's final size, in turns of [`TURN`]
+/// steps, then the grown tissue itself with division off.
+pub fn bench_growing(
+    base: &Scenario,
+    beads: usize,
+    steps: u64,
+    threads: usize,
+    terms: cedem::forces::Terms,
+    contacts: cedem::forces::Contacts,
+) -> Result<String, String> {
+    use cedem::bench::{time_growth_in_turns, time_steps};
+    let pool = runner::pool(threads)?;
+    pool.install(|| {
+        let run = time_growth_in_turns(base, beads, steps, terms, TURN, contacts)?;
+        let (growth, stat, fixed, mut sim) = (run.growth, run.fixed_timing, run.fixed, run.grown);
+        // The grown tissue itself with division off: the same contacts and
+        // motion, without the division checks, new rings and re-sorts.
+        sim.steps_per_division = u64::MAX;
+        let grown = time_steps(&mut sim, steps / 4, 0, contacts)?;
+        let line = serde_json::json!({
+            "threads": rayon::current_num_threads(),
+            "steps": steps,
+            "turn": TURN,
+            "contacts": contacts_name(contacts),
+            "growing": growth,
+            "static": { "beads": fixed.tissue.n_beads(), "bead_steps_per_second": stat.bead_steps_per_second },
+            "growing_over_static": growth.bead_steps_per_second / stat.bead_steps_per_second,
+            "growing_rebuild_share": growth.rebuild_seconds / growth.seconds.max(1e-12),
+            "grown_without_division": {
+                "beads": sim.tissue.n_beads(),
+                "bead_steps_per_second": grown.bead_steps_per_second,
+                "pairs_in_range_per_bead": cedem::bench::list_occupancy(&sim).1,
+            },
+            "static_pairs_in_range_per_bead": cedem::bench::list_occupancy(&fixed).1,
+            "growing_over_grown_without_division": growth.bead_steps_per_second / grown.bead_steps_per_second,
+            "force_loop": force_loop(&fixed),
+            "version": cedem::VERSION,
+        });
+        Ok(line.to_string())
+    })
+}
+
+/// How the benchmark's steps treat the contact forces, for its JSON line.
+fn contacts_name(contacts: cedem::forces::Contacts) -> &'static str {
+    match contacts {
+        cedem::forces::Contacts::Record => "recorded every step",
+        cedem::forces::Contacts::Skip => "skipped (as between frames)",
+    }
+}
+
+/// Runs `cedem bench`: all terms, then friction and pressure off.
+pub fn bench(
+    base: &Scenario,
+    beads: usize,
+    steps: u64,
+    threads: usize,
+    terms: cedem::forces::Terms,
+    contacts: cedem::forces::Contacts,
+) -> Result<String, String> {
+    use cedem::bench::{list_occupancy, peak_rss_bytes, time_confluent, time_steps, warmup_for};
+    let pool = runner::pool(threads)?;
+    pool.install(|| {
+        let (mut sim, full) = time_confluent(base, beads, steps, terms, contacts)?;
+        sim.set_terms(terms.without_friction_pressure());
+        let bare = time_steps(&mut sim, steps, warmup_for(steps), contacts)?;
+        let (entries, in_range) = list_occupancy(&sim);
+        let line = serde_json::json!({
+            "beads": sim.tissue.n_beads(),
+            "cells": sim.n_cells(),
+            "steps": steps,
+            "threads": rayon::current_num_threads(),
+            "contacts": contacts_name(contacts),
+            "seconds": full.seconds,
+            "bead_steps_per_second": full.bead_steps_per_second,
+            "without_friction_pressure": bare,
+            "peak_rss_bytes": peak_rss_bytes(),
+            "neighbour_rebuilds": sim.neighbours.rebuilds,
+            "list_entries_per_bead": entries,
+            "pairs_in_range_per_bead": in_range,
+            "force_loop": force_loop(&sim),
+            "version": cedem::VERSION,
+        });
+        Ok(line.to_string())
+    })
+}
