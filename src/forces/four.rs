@@ -16,8 +16,9 @@
 //! Unlike [`super::wide`], bond damping and bending are computed in the
 //! lanes too (the stiff/soft scenario files turn both on): bending reads
 //! each bead's second neighbours along its ring, inside a ring on the
-//! positions as stored from five unaligned loads ([`bending4`]). Walls and
-//! noise are added lane by lane with their scalar formulas.
+//! positions as stored from seven unaligned loads, each curvature computed
+//! once ([`bending4`]). Walls and noise are added lane by lane with their
+//! scalar formulas.
 //!
 //! What AVX2 lacks against AVX-512 is mask registers: a mask here is a
 //! register of all-ones or all-zeros lanes ([`crate::avx2`]), a masked add
@@ -590,37 +591,38 @@ unsafe fn bending4(e: &Eight, how: Fetch, i0: usize) -> (__m256d, __m256d) {
     };
     let kappa = _mm256_set1_pd(-e.bending);
     let term = |bm: __m256d, b0: __m256d, bp: __m256d| _mm256_mul_pd(kappa, curvature(bm, b0, bp));
-    // SAFETY: by the caller's contract; the loads below `i0 − 2 .. i0 + 6`
-    // are in bounds by the test before them.
+    // SAFETY: by the caller's contract (the beads `i0 .. i0 + 4` and their
+    // links are in bounds, and every link is a bead).
     unsafe {
-        // Inside a ring (the four beads and two on either side consecutive
-        // along it, nearly always): the operations are the same on `x` and
-        // `y`, so they run on the positions as stored, `[x, y, x, y]`, two
-        // beads to a register, from five unaligned loads.
+        // The four beads consecutive along one ring (always, where the rings'
+        // lengths are multiples of four): the operations are the same on `x`
+        // and `y`, so they run on the positions as stored, `[x, y, x, y]`,
+        // two beads to a register: the four beads from three loads, and the
+        // two beads on either side, `prev[prev[i0]]`, `prev[i0]` and
+        // `next[i0 + 3]`, `next[next[i0 + 3]]`, bead by bead (at a ring's
+        // ends they are its other end).
         let beads = _mm_add_epi32(_mm_set1_epi32(i0 as i32), _mm_setr_epi32(0, 1, 2, 3));
-        if i0 >= 2 && i0 + 6 <= e.pos.len() / 2 {
-            let links =
-                |v: &[u32], at: usize| _mm_loadu_si128(v.as_ptr().add(at) as *const __m128i);
-            let is =
-                |v: __m128i, k: i32| _mm_cmpeq_epi32(v, _mm_add_epi32(beads, _mm_set1_epi32(k)));
-            let inside = _mm_and_si128(
-                _mm_and_si128(is(links(e.prev, i0), -1), is(links(e.prev, i0 - 1), -2)),
-                _mm_and_si128(is(links(e.next, i0), 1), is(links(e.next, i0 + 1), 2)),
-            );
-            if bits32(inside) == 0xf {
-                let at = |k: usize| {
-                    let q = e.pos.as_ptr().add(2 * (i0 + k - 2));
-                    (_mm256_loadu_pd(q), _mm256_loadu_pd(q.add(4)))
-                };
-                let (pp, p, c, n, nn) = (at(0), at(1), at(2), at(3), at(4));
-                let half = |pp: __m256d, p: __m256d, c: __m256d, n: __m256d, nn: __m256d| {
-                    term(curvature(pp, p, c), curvature(p, c, n), curvature(c, n, nn))
-                };
-                return split(
-                    half(pp.0, p.0, c.0, n.0, nn.0),
-                    half(pp.1, p.1, c.1, n.1, nn.1),
-                );
-            }
+        let prev = _mm_loadu_si128(e.prev.as_ptr().add(i0) as *const __m128i);
+        let before = _mm_cmpeq_epi32(prev, _mm_sub_epi32(beads, _mm_set1_epi32(1)));
+        if bits32(before) & 0xe == 0xe {
+            let l1 = *e.prev.get_unchecked(i0) as usize;
+            let l2 = *e.prev.get_unchecked(l1) as usize;
+            let r1 = *e.next.get_unchecked(i0 + 3) as usize;
+            let r2 = *e.next.get_unchecked(r1) as usize;
+            let x = e.pos.as_ptr();
+            // Beads `a` and `b`, `[xa, ya, xb, yb]`.
+            let pair = |a: usize, b: usize| _mm256_loadu2_m128d(x.add(2 * b), x.add(2 * a));
+            let at = |k: usize| _mm256_loadu_pd(x.add(2 * (i0 + k)));
+            // The curvatures of beads `i0 − 1 … i0 + 4`, two to a register,
+            // each computed once: `(i0 − 1, i0)`, `(i0 + 1, i0 + 2)`, `(i0 +
+            // 3, i0 + 4)`, and the pairs between them taken from their halves
+            // (the same numbers, so the bits of the bead-by-bead loop).
+            let b_a = curvature(pair(l2, l1), pair(l1, i0), at(0));
+            let b_b = curvature(at(0), at(1), at(2));
+            let b_c = curvature(at(2), pair(i0 + 3, r1), pair(r1, r2));
+            let b_ab = _mm256_permute2f128_pd::<0x21>(b_a, b_b);
+            let b_bc = _mm256_permute2f128_pd::<0x21>(b_b, b_c);
+            return split(term(b_a, b_ab, b_b), term(b_b, b_bc, b_c));
         }
         let (prev, next, beads, (xi, yi), (xp, yp), (xn, yn)) = along_ring(e, how, i0);
         let (xpp, ypp) = second_along::<-1>(how, e, i0, prev, beads);

@@ -123,14 +123,14 @@ fn eight_lanes_give_the_bits_of_the_scalar_loop() {
     walls.mechanics.bond_damping = 0.5;
     walls.mechanics.noise_temperature = 1e-5;
     let mut walls = Simulation::new(walls).unwrap();
-    // Rings of 30 beads: four-bead groups that straddle two rings, of
-    // either type (each lane its own type's parameters, the bond
+    // Rings of 31 beads: four-bead groups that straddle two rings, at
+    // every offset in the group (31 m mod 4 takes each value), of either type (each lane its own type's parameters, the bond
     // carried from the group before dropped at a ring's first bead).
     // Bending and bond damping here too: their lanes read the second
     // neighbours along a ring and the neighbours' velocities, across the
     // rings' ends.
     let mut odd = Scenario::default();
-    odd.mechanics.beads_per_cell = 30;
+    odd.mechanics.beads_per_cell = 31;
     odd.mechanics.bending = 50.0;
     odd.mechanics.bond_damping = 2.0;
     let mut odd = crate::bench::growing_tissue(&odd, 3000, 7).unwrap();
