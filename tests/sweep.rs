@@ -779,3 +779,46 @@ fn the_example_spec_checks_and_lists_its_runs() {
     );
     assert!(!out.exists(), "a dry run wrote {}", out.display());
 }
+
+/// Every sweep spec of `studies/` (the files with a `scenario` key; the others
+/// are growth-study files, read by `studies/growth_study.py`) still resolves:
+/// its keys and values are checked as a sweep checks them before it starts,
+/// so a key renamed or a value refused breaks this test, not a study.
+#[test]
+fn every_sweep_spec_of_the_studies_checks() {
+    let mut checked = Vec::new();
+    let mut dir: Vec<_> = std::fs::read_dir("studies")
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    dir.sort();
+    for spec in dir {
+        let text = std::fs::read_to_string(&spec).unwrap();
+        let table: toml::Table = text
+            .parse()
+            .unwrap_or_else(|e| panic!("{}: {e}", spec.display()));
+        if !table.contains_key("scenario") {
+            continue;
+        }
+        let out = scratch(&format!(
+            "study-{}",
+            spec.file_stem().unwrap().to_string_lossy()
+        ));
+        let r = cedem(&[
+            "sweep",
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--dry-run",
+        ]);
+        assert!(r.status.success(), "{}: {}", spec.display(), stderr(&r));
+        assert!(!out.exists(), "a dry run wrote {}", out.display());
+        checked.push(spec);
+    }
+    assert!(
+        checked.iter().any(|p| p.ends_with("phase-diagram.toml")),
+        "found {checked:?}"
+    );
+    eprintln!("study sweep specs checked: {}", checked.len());
+}
