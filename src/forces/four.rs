@@ -496,8 +496,8 @@ unsafe fn neighbours_along<const SHIFT: i32>(
 }
 
 /// The beads `i0 .. i0 + 4`'s prev and next, their indices, and the
-/// positions of the beads, their prevs and their nexts, as
-/// [`own_terms`] reads them.
+/// positions of the beads, their prevs and their nexts: what [`own_terms`]
+/// and [`bending4`]'s fallback start from.
 ///
 /// # Safety
 /// As [`four`].
@@ -624,9 +624,9 @@ unsafe fn bending4(e: &Eight, how: Fetch, i0: usize) -> (__m256d, __m256d) {
             let b_bc = _mm256_permute2f128_pd::<0x21>(b_b, b_c);
             return split(term(b_a, b_ab, b_b), term(b_b, b_bc, b_c));
         }
-        let (prev, next, beads, (xi, yi), (xp, yp), (xn, yn)) = along_ring(e, how, i0);
-        let (xpp, ypp) = second_along::<-1>(how, e, i0, prev, beads);
-        let (xnn, ynn) = second_along::<1>(how, e, i0, next, beads);
+        let (prev, next, _, (xi, yi), (xp, yp), (xn, yn)) = along_ring(e, how, i0);
+        let (xpp, ypp) = second_along::<-1>(how, e, prev);
+        let (xnn, ynn) = second_along::<1>(how, e, next);
         (
             term(
                 curvature(xpp, xp, xi),
@@ -644,11 +644,9 @@ unsafe fn bending4(e: &Eight, how: Fetch, i0: usize) -> (__m256d, __m256d) {
 
 /// `x` and `y` of the second bead along the ring from each of the beads
 /// `i0 .. i0 + 4` on the side `SHIFT` (−1: `prev[prev[i]]`, 1:
-/// `next[next[i]]`), whose first beads there are `first`: four
-/// consecutive beads in one load where the four and their neighbours on
-/// that side lie along one ring (near a ring's end, the side away from
-/// it), else fetched `how`. [`bending4`] takes it only where its in-ring
-/// path does not apply.
+/// `next[next[i]]`), whose first beads there are `first`, fetched `how`.
+/// [`bending4`] takes it only where a ring ends inside the four, so that
+/// neither side's links run along consecutive beads.
 ///
 /// # Safety
 /// As [`four`]; `first` must be the four beads' `prev` (`SHIFT = −1`) or
@@ -658,35 +656,16 @@ unsafe fn bending4(e: &Eight, how: Fetch, i0: usize) -> (__m256d, __m256d) {
 unsafe fn second_along<const SHIFT: i32>(
     how: Fetch,
     e: &Eight,
-    i0: usize,
     first: __m128i,
-    beads: __m128i,
 ) -> (__m256d, __m256d) {
     let links = if SHIFT < 0 { e.prev } else { e.next };
-    let step = _mm_set1_epi32(SHIFT);
-    let once = _mm_add_epi32(beads, step);
-    let twice = _mm_add_epi32(once, step);
-    let along = bits32(_mm_cmpeq_epi32(first, once)) == 0xf;
-    // SAFETY: where `along`, the four first beads are `i0 + SHIFT ..
-    // i0 + SHIFT + 4`, all beads; else each index read is a bead's.
+    // SAFETY: each index read is a bead's, and so is each link.
     unsafe {
-        let second = if along {
-            let at = (i0 as isize + SHIFT as isize) as usize;
-            _mm_loadu_si128(links.as_ptr().add(at) as *const __m128i)
-        } else {
-            let mut f = [0u32; 4];
-            _mm_storeu_si128(f.as_mut_ptr() as *mut __m128i, first);
-            let l = |k: usize| *links.get_unchecked(f[k] as usize) as i32;
-            _mm_setr_epi32(l(0), l(1), l(2), l(3))
-        };
-        // SAFETY: where the second beads are `i0 + 2 SHIFT ..`, consecutive,
-        // they are the four beads loaded; else each is a bead fetched.
-        if along && bits32(_mm_cmpeq_epi32(second, twice)) == 0xf {
-            let at = (i0 as isize + 2 * SHIFT as isize) as usize;
-            load_xy4(e.pos.as_ptr().add(2 * at))
-        } else {
-            fetch_xy(how, e.pos.as_ptr(), _mm_set1_epi32(-1), second)
-        }
+        let mut f = [0u32; 4];
+        _mm_storeu_si128(f.as_mut_ptr() as *mut __m128i, first);
+        let l = |k: usize| *links.get_unchecked(f[k] as usize) as i32;
+        let second = _mm_setr_epi32(l(0), l(1), l(2), l(3));
+        fetch_xy(how, e.pos.as_ptr(), _mm_set1_epi32(-1), second)
     }
 }
 
@@ -753,14 +732,9 @@ unsafe fn own_terms<const LOADS: bool>(
     // valid by the caller's contract.
     unsafe {
         let zero = _mm256_setzero_pd();
-        let (xi, yi) = load_xy4(e.pos.as_ptr().add(2 * i0));
-        let prev = _mm_loadu_si128(e.prev.as_ptr().add(i0) as *const __m128i);
-        let next = _mm_loadu_si128(e.next.as_ptr().add(i0) as *const __m128i);
-        let ti = _mm_loadu_si128(e.bead_type.as_ptr().add(i0) as *const __m128i);
-        let beads = _mm_add_epi32(_mm_set1_epi32(i0 as i32), _mm_setr_epi32(0, 1, 2, 3));
         let how = fetching(LOADS);
-        let (xp, yp) = neighbours_along::<-1>(how, e.pos, i0, (xi, yi), prev, beads);
-        let (xn, yn) = neighbours_along::<1>(how, e.pos, i0, (xi, yi), next, beads);
+        let (prev, next, beads, (xi, yi), (xp, yp), (xn, yn)) = along_ring(e, how, i0);
+        let ti = _mm_loadu_si128(e.bead_type.as_ptr().add(i0) as *const __m128i);
         // Each bead's type's K, l0 and P: the first bead's, broadcast, where
         // the four share its type (nearly always: a ring is of one type),
         // else lane by lane.
