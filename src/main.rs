@@ -309,11 +309,15 @@ fn main() -> ExitCode {
             } else {
                 cedem::forces::Contacts::Skip
             };
-            let run = if growing {
-                cli::bench::bench_growing(&base, beads, steps, threads, terms, contacts)
-            } else {
-                cli::bench::bench(&base, beads, steps, threads, terms, contacts)
+            let bench = cli::bench::Bench {
+                base: &base,
+                beads,
+                steps,
+                threads,
+                terms,
+                contacts,
             };
+            let run = bench.run(growing);
             match run {
                 Ok(line) => {
                     println!("{line}");

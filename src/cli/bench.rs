@@ -1,88 +1,51 @@
 //! `cedem bench`: the JSON lines of the confluent and growing benchmarks.
 
 use cedem::config::Scenario;
+use cedem::forces::{Contacts, Terms};
 use cedem::runner;
-
-/// Which force loop a simulation's step takes, for the bench report (and
-/// for the lane loops, how they fetch scattered values).
-fn force_loop(sim: &cedem::simulation::Simulation) -> String {
-    use cedem::forces::ForceLoop;
-    let how =
-        cedem::forces::force_loop(&sim.model, &sim.neighbours, sim.tissue.n_beads(), sim.terms);
-    match how {
-        ForceLoop::Bead => how.name().into(),
-        _ => format!("{}, {}", how.name(), sim.terms.fetching().name()),
-    }
-}
 
 /// Steps of each turn of `cedem bench --growing`'s growing and static runs.
 const TURN: u64 = 50;
 
-/// Runs `cedem bench --growing`: a growing tissue and the static step on a
-/// confluent tissue of the growing one's final size, in turns of [`TURN`]
-/// steps, then the grown tissue itself with division off.
-pub fn bench_growing(
-    base: &Scenario,
-    beads: usize,
-    steps: u64,
-    threads: usize,
-    terms: cedem::forces::Terms,
-    contacts: cedem::forces::Contacts,
-) -> Result<String, String> {
-    use cedem::bench::{time_growth_in_turns, time_steps};
-    let pool = runner::pool(threads)?;
-    pool.install(|| {
-        let run = time_growth_in_turns(base, beads, steps, terms, TURN, contacts)?;
-        let (growth, stat, fixed, mut sim) = (run.growth, run.fixed_timing, run.fixed, run.grown);
-        // The grown tissue itself with division off: the same contacts and
-        // motion, without the division checks, new rings and re-sorts.
-        sim.steps_per_division = u64::MAX;
-        let grown = time_steps(&mut sim, steps / 4, 0, contacts)?;
-        let line = serde_json::json!({
-            "threads": rayon::current_num_threads(),
-            "steps": steps,
-            "turn": TURN,
-            "contacts": contacts_name(contacts),
-            "growing": growth,
-            "static": { "beads": fixed.tissue.n_beads(), "bead_steps_per_second": stat.bead_steps_per_second },
-            "growing_over_static": growth.bead_steps_per_second / stat.bead_steps_per_second,
-            "growing_rebuild_share": growth.rebuild_seconds / growth.seconds.max(1e-12),
-            "grown_without_division": {
-                "beads": sim.tissue.n_beads(),
-                "bead_steps_per_second": grown.bead_steps_per_second,
-                "pairs_in_range_per_bead": cedem::bench::list_occupancy(&sim).1,
-            },
-            "static_pairs_in_range_per_bead": cedem::bench::list_occupancy(&fixed).1,
-            "growing_over_grown_without_division": growth.bead_steps_per_second / grown.bead_steps_per_second,
-            "force_loop": force_loop(&fixed),
-            "version": cedem::VERSION,
-        });
-        Ok(line.to_string())
-    })
+/// One `cedem bench`: the tissue's scenario, its size and length, the
+/// threads, the terms and how the steps treat the contact forces.
+pub struct Bench<'a> {
+    /// The scenario the benchmark tissue is built from.
+    pub base: &'a Scenario,
+    /// Beads of the tissue.
+    pub beads: usize,
+    /// Steps timed.
+    pub steps: u64,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    /// The force terms and loop.
+    pub terms: Terms,
+    /// Whether each step records the contact forces.
+    pub contacts: Contacts,
 }
 
-/// How the benchmark's steps treat the contact forces, for its JSON line.
-fn contacts_name(contacts: cedem::forces::Contacts) -> &'static str {
-    match contacts {
-        cedem::forces::Contacts::Record => "recorded every step",
-        cedem::forces::Contacts::Skip => "skipped (as between frames)",
+impl Bench<'_> {
+    /// The benchmark's JSON line, in a pool of `threads` workers: the
+    /// growing tissue (`growing`) or the confluent one.
+    pub fn run(&self, growing: bool) -> Result<String, String> {
+        let pool = runner::pool(self.threads)?;
+        pool.install(|| {
+            if growing {
+                self.growing()
+            } else {
+                self.confluent()
+            }
+        })
     }
-}
 
-/// Runs `cedem bench`: all terms, then friction and pressure off.
-pub fn bench(
-    base: &Scenario,
-    beads: usize,
-    steps: u64,
-    threads: usize,
-    terms: cedem::forces::Terms,
-    contacts: cedem::forces::Contacts,
-) -> Result<String, String> {
-    use cedem::bench::{list_occupancy, peak_rss_bytes, time_confluent, time_steps, warmup_for};
-    let pool = runner::pool(threads)?;
-    pool.install(|| {
-        let (mut sim, full) = time_confluent(base, beads, steps, terms, contacts)?;
-        sim.set_terms(terms.without_friction_pressure());
+    /// `cedem bench`: all terms, then friction and pressure off.
+    fn confluent(&self) -> Result<String, String> {
+        use cedem::bench::{
+            list_occupancy, peak_rss_bytes, time_confluent, time_steps, warmup_for,
+        };
+        let (steps, contacts) = (self.steps, self.contacts);
+        let (mut sim, full) = time_confluent(self.base, self.beads, steps, self.terms, contacts)?;
+        sim.set_terms(self.terms.without_friction_pressure());
         let bare = time_steps(&mut sim, steps, warmup_for(steps), contacts)?;
         let (entries, in_range) = list_occupancy(&sim);
         let line = serde_json::json!({
@@ -102,5 +65,59 @@ pub fn bench(
             "version": cedem::VERSION,
         });
         Ok(line.to_string())
-    })
+    }
+
+    /// `cedem bench --growing`: a growing tissue and the static step on a
+    /// confluent tissue of the growing one's final size, in turns of
+    /// [`TURN`] steps, then the grown tissue itself with division off.
+    fn growing(&self) -> Result<String, String> {
+        use cedem::bench::{list_occupancy, time_growth_in_turns, time_steps};
+        let (steps, contacts) = (self.steps, self.contacts);
+        let run = time_growth_in_turns(self.base, self.beads, steps, self.terms, TURN, contacts)?;
+        let (growth, stat, fixed, mut sim) = (run.growth, run.fixed_timing, run.fixed, run.grown);
+        // The grown tissue itself with division off: the same contacts and
+        // motion, without the division checks, new rings and re-sorts.
+        sim.steps_per_division = u64::MAX;
+        let grown = time_steps(&mut sim, steps / 4, 0, contacts)?;
+        let line = serde_json::json!({
+            "threads": rayon::current_num_threads(),
+            "steps": steps,
+            "turn": TURN,
+            "contacts": contacts_name(contacts),
+            "growing": growth,
+            "static": { "beads": fixed.tissue.n_beads(), "bead_steps_per_second": stat.bead_steps_per_second },
+            "growing_over_static": growth.bead_steps_per_second / stat.bead_steps_per_second,
+            "growing_rebuild_share": growth.rebuild_seconds / growth.seconds.max(1e-12),
+            "grown_without_division": {
+                "beads": sim.tissue.n_beads(),
+                "bead_steps_per_second": grown.bead_steps_per_second,
+                "pairs_in_range_per_bead": list_occupancy(&sim).1,
+            },
+            "static_pairs_in_range_per_bead": list_occupancy(&fixed).1,
+            "growing_over_grown_without_division": growth.bead_steps_per_second / grown.bead_steps_per_second,
+            "force_loop": force_loop(&fixed),
+            "version": cedem::VERSION,
+        });
+        Ok(line.to_string())
+    }
+}
+
+/// Which force loop a simulation's step takes, for the bench report (and
+/// for the lane loops, how they fetch scattered values).
+fn force_loop(sim: &cedem::simulation::Simulation) -> String {
+    use cedem::forces::ForceLoop;
+    let how =
+        cedem::forces::force_loop(&sim.model, &sim.neighbours, sim.tissue.n_beads(), sim.terms);
+    match how {
+        ForceLoop::Bead => how.name().into(),
+        _ => format!("{}, {}", how.name(), sim.terms.fetching().name()),
+    }
+}
+
+/// How the benchmark's steps treat the contact forces, for its JSON line.
+fn contacts_name(contacts: Contacts) -> &'static str {
+    match contacts {
+        Contacts::Record => "recorded every step",
+        Contacts::Skip => "skipped (as between frames)",
+    }
 }
