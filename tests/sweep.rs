@@ -30,6 +30,17 @@ fn spawn(args: &[&str]) -> Child {
         .expect("the cedem binary starts")
 }
 
+/// `cedem sweep SPEC --out OUT --dry-run`.
+fn dry_run(spec: &Path, out: &Path) -> Output {
+    cedem(&[
+        "sweep",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--dry-run",
+    ])
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).to_string()
 }
@@ -760,13 +771,7 @@ fn every_bad_spec_gives_status_2_with_file_line_and_key_and_writes_nothing() {
 #[test]
 fn the_example_spec_checks_and_lists_its_runs() {
     let out = scratch("example");
-    let r = cedem(&[
-        "sweep",
-        "examples/mixture_sweep.toml",
-        "--out",
-        out.to_str().unwrap(),
-        "--dry-run",
-    ]);
+    let r = dry_run(Path::new("examples/mixture_sweep.toml"), &out);
     assert!(r.status.success(), "{}", stderr(&r));
     let listing = String::from_utf8_lossy(&r.stdout);
     let lines: Vec<&str> = listing.lines().collect();
@@ -805,13 +810,7 @@ fn every_sweep_spec_of_the_studies_checks() {
             "study-{}",
             spec.file_stem().unwrap().to_string_lossy()
         ));
-        let r = cedem(&[
-            "sweep",
-            spec.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--dry-run",
-        ]);
+        let r = dry_run(&spec, &out);
         assert!(r.status.success(), "{}: {}", spec.display(), stderr(&r));
         assert!(!out.exists(), "a dry run wrote {}", out.display());
         checked.push(spec);

@@ -124,8 +124,9 @@ fn eight_lanes_give_the_bits_of_the_scalar_loop() {
     walls.mechanics.noise_temperature = 1e-5;
     let mut walls = Simulation::new(walls).unwrap();
     // Rings of 31 beads: four-bead groups that straddle two rings, at
-    // every offset in the group (31 m mod 4 takes each value), of either type (each lane its own type's parameters, the bond
-    // carried from the group before dropped at a ring's first bead).
+    // every offset in the group (31 m mod 4 takes each value), of either
+    // type (each lane its own type's parameters, the bond carried from the
+    // group before dropped at a ring's first bead).
     // Bending and bond damping here too: their lanes read the second
     // neighbours along a ring and the neighbours' velocities, across the
     // rings' ends.
