@@ -62,7 +62,7 @@ impl Default for AnalyzeOptions {
         AnalyzeOptions {
             frame: -1,
             map_bin: None,
-            smooth_sigma: 1.0,
+            smooth_sigma: maps::FORCE_MAP_SIGMA,
             overlap_resolution: None,
             width: 900,
         }

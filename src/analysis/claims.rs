@@ -302,8 +302,8 @@ pub fn claim2(m: Measured) -> Claim {
 }
 
 /// Fig. 3c's contact-force map of the frame (bins of
-/// [`maps::default_bin`], Gaussian-smoothed over one bin, as `cedem
-/// figures` draws it) read at the centroids of the cells of each type: per
+/// [`maps::default_bin`], smoothed over [`maps::FORCE_MAP_SIGMA`] bins, as
+/// `cedem figures` draws it) read at the centroids of the cells of each type: per
 /// type, the mean over its cells of the value of the bin that holds the
 /// cell's centroid (`NaN` for a type with no cell). The paper reads claim 2
 /// off this map ("the peaks in the contact force distribution correlate
@@ -311,7 +311,12 @@ pub fn claim2(m: Measured) -> Claim {
 /// forces on the cells around a stiff one.
 pub fn force_map_at_centroids(m: Measured) -> Vec<f64> {
     let domain = &m.model.domain;
-    let map = maps::force_map(m.frame, domain, maps::default_bin(m.a_div()), 1.0);
+    let map = maps::force_map(
+        m.frame,
+        domain,
+        maps::default_bin(m.a_div()),
+        maps::FORCE_MAP_SIGMA,
+    );
     (0..m.model.types.len())
         .map(|t| {
             let v: Vec<f64> = m

@@ -195,6 +195,10 @@ pub fn smooth(map: &Map, sigma: f64, periodic: bool) -> Map {
     }
 }
 
+/// The width of the force map's Gaussian smoothing, in bins, as `cedem
+/// analyze` and `cedem figures` draw Fig. 3c and claim 2 reads it.
+pub const FORCE_MAP_SIGMA: f64 = 1.0;
+
 /// The default side of map bins for division area `a_div`: `1.5·√A_div`
 /// (about three confluent cells per bin, so that a void is a pore, not a
 /// gap between centroids).

@@ -611,7 +611,12 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
         ),
     );
     let bin = analyze::default_map_bin(&mix.run.model);
-    let fmap = maps::force_map(&mix.at.frame, &mix.run.model.domain, bin, 1.0);
+    let fmap = maps::force_map(
+        &mix.at.frame,
+        &mix.run.model.domain,
+        bin,
+        maps::FORCE_MAP_SIGMA,
+    );
     analyze::write_map(
         &out.join("fig3c"),
         "Fig. 3c: contact force map (smoothed)",
@@ -750,7 +755,7 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
                 claims::num(smap.grid.bin[0])
             ),
         );
-        let fmap = maps::force_map(&l.at.frame, &l.run.model.domain, bin, 1.0);
+        let fmap = maps::force_map(&l.at.frame, &l.run.model.domain, bin, maps::FORCE_MAP_SIGMA);
         analyze::write_map(
             &out.join(format!("fig6{force}")),
             &format!("Fig. 6{force}: contact force map, {mu}"),
