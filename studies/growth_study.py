@@ -100,6 +100,15 @@ def run_point(cedem, spec, point, seed, out, scenarios):
     return d, r.returncode
 
 
+# (columns, pattern, claim): the numbers of claim 3's and claim 5's parts, in
+# the order the pattern's groups give them.
+FRICTION = [
+    (("cells_mu20", "cells_mu0"), r"N (\d+) \(μ=20\) vs (\d+) \(μ=0\)", "3"),
+    (("porosity_mu20", "porosity_mu0"), r"porosity ([0-9.e+-]+) \(μ=20\) vs ([0-9.e+-]+) \(μ=0\)", "3"),
+    (("growth_mu0", "growth_mu20"), r"soft growth ×([0-9.e+-]+) \(μ=0\) vs ×([0-9.e+-]+) \(μ=20\)", "5"),
+]
+
+
 def row(point, seed, d, code):
     r = {"point": point, "seed": seed, "exit": code}
     try:
@@ -124,23 +133,15 @@ def row(point, seed, d, code):
             r[f"deaths_{t}_inclusion_{mu}"] = by_type.get(t, 0)
     m = {c["id"]: c["measured"] for c in j["claims"]}
     # Friction's effects, μ = 20 against μ = 0, from claims 3 and 5's parts.
-    for key, pattern, text in FRICTION:
-        hit = re.search(pattern, m.get(text, ""))
+    for columns, pattern, claim in FRICTION:
+        hit = re.search(pattern, m.get(claim, ""))
         if hit:
-            first, second = (f"{key}_mu0", f"{key}_mu20") if key == "growth" else (f"{key}_mu20", f"{key}_mu0")
-            r[first], r[second] = float(hit[1]), float(hit[2])
+            for column, value in zip(columns, hit.groups()):
+                r[column] = float(value)
     r["measured_1"] = m.get("1", "")
     r["measured_2"] = m.get("2", "")
     return r
 
-
-# (column, pattern, claim): the numbers of claim 3's parts (μ = 20 first) and of
-# claim 5's growth part (μ = 0 first).
-FRICTION = [
-    ("cells", r"N (\d+) \(μ=20\) vs (\d+) \(μ=0\)", "3"),
-    ("porosity", r"porosity ([0-9.e+-]+) \(μ=20\) vs ([0-9.e+-]+) \(μ=0\)", "3"),
-    ("growth", r"soft growth ×([0-9.e+-]+) \(μ=0\) vs ×([0-9.e+-]+) \(μ=20\)", "5"),
-]
 
 
 def summarise(df, which="all"):
@@ -229,9 +230,10 @@ def main(argv=None):
         summary = pd.concat([summary, summarise(held_out, "held out")]).sort_values(
             "point", key=lambda c: c.map({p["name"]: i for i, p in enumerate(spec["point"])}), kind="stable")
     summary.to_csv(os.path.join(args.out, "summary.csv"), index=False)
+    text = markdown(summary, args.spec, spec, df)
     with open(os.path.join(args.out, "summary.md"), "w") as f:
-        f.write(markdown(summary, args.spec, spec, df))
-    print(markdown(summary, args.spec, spec, df))
+        f.write(text)
+    print(text)
     return 0 if (df["exit"] == 0).all() else 1
 
 
