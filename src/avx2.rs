@@ -236,31 +236,6 @@ pub(crate) unsafe fn fetch_u32<const SCALE: i32>(
     }
 }
 
-/// Times both ways of fetching the positions of four scattered beads of a
-/// 32 KiB array, five times over, and returns the faster by its best time.
-///
-/// # Safety
-/// The CPU must have AVX2.
-#[target_feature(enable = "avx2")]
-pub(crate) unsafe fn probe() -> Fetch {
-    Fetch::faster_by(|how, v, idx| {
-        let all = _mm_set1_epi32(-1);
-        let mut sum = _mm256_setzero_pd();
-        for c in idx.chunks_exact(4) {
-            // SAFETY: the indices are bead indices of `v`; the slice holds 4.
-            let (x, y) = unsafe {
-                let i = _mm_loadu_si128(c.as_ptr() as *const __m128i);
-                fetch_xy(how, v.as_ptr(), all, i)
-            };
-            sum = _mm256_add_pd(sum, _mm256_add_pd(x, y));
-        }
-        let mut s = [0.0f64; 4];
-        // SAFETY: the array holds 4 values.
-        unsafe { _mm256_storeu_pd(s.as_mut_ptr(), sum) };
-        s.iter().sum()
-    })
-}
-
 /// The domain as [`Images::fold`] folds separations by minimum image, its
 /// sides and half sides in registers: made once for a loop of many folds.
 #[derive(Clone, Copy)]

@@ -36,27 +36,6 @@ pub unsafe fn gather_xy(v: *const f64, mask: __mmask8, idx: __m256i) -> (__m512d
     }
 }
 
-/// Times both ways of fetching the positions of eight scattered beads of a
-/// 32 KiB array, five times over, and returns the faster by its best time.
-///
-/// # Safety
-/// The CPU must have AVX-512F and AVX-512VL.
-#[target_feature(enable = "avx512f,avx512vl")]
-pub unsafe fn probe() -> Fetch {
-    Fetch::faster_by(|how, v, idx| {
-        let mut sum = _mm512_setzero_pd();
-        for c in idx.chunks_exact(8) {
-            // SAFETY: the indices are bead indices of `v`; the slice holds 8.
-            let (x, y) = unsafe {
-                let i = _mm256_loadu_si256(c.as_ptr() as *const __m256i);
-                fetch_xy(how, v.as_ptr(), 0xff, i)
-            };
-            sum = _mm512_add_pd(sum, _mm512_add_pd(x, y));
-        }
-        _mm512_reduce_add_pd(sum)
-    })
-}
-
 /// `x` and `y` of the beads `idx` (masked lanes zero), fetched `how`.
 ///
 /// # Safety
@@ -269,9 +248,6 @@ pub(crate) mod tests {
                 );
             }
         }
-        // The probe checks that the two agree on its own data.
-        // SAFETY: AVX-512 checked.
-        let _ = unsafe { probe() };
     }
 
     #[test]

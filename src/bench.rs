@@ -6,55 +6,15 @@
 
 use crate::config::Scenario;
 use crate::forces::Contacts;
-use crate::geometry;
 use crate::initial::rest_radius;
-use crate::model::Model;
-use crate::random::{Event, Stream};
 use crate::simulation::Simulation;
-use crate::tissue::Tissue;
-use glam::DVec2;
 use std::time::Instant;
 
 /// A confluent periodic tissue of about `beads` beads from `base` (its types,
-/// contact law and bead count per ring), with division switched off.
+/// contact law and bead count per ring), with division switched off
+/// ([`crate::initial::confluent_lattice`]).
 pub fn confluent_tissue(base: &Scenario, beads: usize, seed: u64) -> Simulation {
-    let mut s = base.clone();
-    s.run.seed = seed;
-    // No division during the benchmark.
-    s.division.interval = 1e9;
-    let model0 = Model::from_scenario(&s);
-    let n_b = s.mechanics.beads_per_cell;
-    let r = rest_radius(s.cell_type[0].rest_length, n_b);
-    // Rings at rest, membranes r_R apart: every cell is in contact.
-    let spacing = 2.0 * r + 0.9 * s.contact.repulsion_range;
-    let cells = (beads / n_b).max(4);
-    let row = spacing * 0.75f64.sqrt();
-    let nx = ((cells as f64 * row / spacing).sqrt().round() as usize).max(2);
-    let mut ny = cells.div_ceil(nx).max(2);
-    ny += ny % 2; // even row count: a periodic hexagonal lattice
-    let size = DVec2::new(nx as f64 * spacing, ny as f64 * row);
-    s.domain.size = [size.x, size.y];
-    let mut model = model0;
-    model.domain.size = size;
-    let mut t = Tissue::default();
-    let mut rng = Stream::new(seed, Event::Placement, 7, 0);
-    for iy in 0..ny {
-        for ix in 0..nx {
-            let shift = if iy % 2 == 1 { 0.5 } else { 0.0 };
-            let c = DVec2::new(
-                (ix as f64 + 0.25 + shift) * spacing,
-                (iy as f64 + 0.5) * row,
-            );
-            let ty = if model.types.len() > 1 && rng.uniform() < 0.5 {
-                1
-            } else {
-                0
-            };
-            let ring = geometry::regular_polygon(c, r, n_b, 0.0);
-            let cell = t.new_cell(ty, 0, None, None);
-            t.push_cell(cell, &ring, &vec![DVec2::ZERO; n_b]);
-        }
-    }
+    let (s, model, t) = crate::initial::confluent_lattice(base, beads, seed);
     Simulation::from_state(s, model, t)
 }
 

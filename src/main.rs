@@ -277,9 +277,13 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     }
+    if let Err(e) = cedem::simd::check_request() {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     // The lane loops checked against the bead-by-bead ones before anything
-    // uses them (a few milliseconds).
-    cedem::selfcheck::resolve();
+    // uses them (a few tens of milliseconds).
+    cedem::simulation::resolve_kernel();
     match cli.command {
         Command::Bench {
             beads,

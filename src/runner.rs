@@ -117,7 +117,7 @@ impl std::fmt::Display for ResumeError {
 
 /// Runs a validated scenario into `opts.out`.
 pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Report, String> {
-    crate::selfcheck::resolve();
+    crate::simulation::resolve_kernel();
     let pool = pool(opts.threads)?;
     let threads = pool.current_num_threads();
     pool.install(|| run_in_pool(scenario, opts, threads))
@@ -130,7 +130,7 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Report, String> {
 /// run only rewrites the final outputs. `opts.force` and `opts.vtk` are
 /// ignored: the VTK series goes on if the run has one.
 pub fn resume(opts: &RunOptions) -> Result<Report, ResumeError> {
-    crate::selfcheck::resolve();
+    crate::simulation::resolve_kernel();
     let pool = pool(opts.threads).map_err(ResumeError::Failed)?;
     let threads = pool.current_num_threads();
     pool.install(|| resume_in_pool(opts, threads))
@@ -825,6 +825,7 @@ impl<'a> RunInProgress<'a> {
                 ("resumed_from_step", json!(resumed_from)),
                 ("wall_seconds", json!(wall)),
                 ("bead_steps_per_second", json!(wall_rate)),
+                ("kernel", sim.kernel()),
             ]
             .map(|(k, v)| (k.to_string(), v)),
         );

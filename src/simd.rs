@@ -11,15 +11,15 @@
 //!
 //! The level is chosen once per process by [`crate::selfcheck::resolve`],
 //! which checks the lane loops bit for bit against the bead-by-bead ones
-//! first; every entry point resolves it before its first step (the
-//! command line at start, `runner::run` and `runner::resume`, the Python
-//! package at import). Until then (code that calls the kernels directly)
-//! the level is the one asked for, capped at the CPU's, unchecked. What is
-//! asked for: `cedem --simd LEVEL`, else `CEDEM_SIMD=LEVEL`, else `auto`.
+//! first; every public constructor of `Simulation` resolves it, so every
+//! entry point does before its first step. Until then (code that calls the
+//! kernels directly, as some tests do) the level is the one asked for,
+//! capped at the CPU's, unchecked. What is asked for: `cedem --simd
+//! LEVEL`, else `CEDEM_SIMD=LEVEL`, else `auto`.
 //!
 //! How the lane loops fetch scattered values ([`Fetch`]) is here too; which
-//! way is faster on this machine is timed once per process by
-//! [`crate::fetch::fastest`].
+//! way is faster is timed on each simulation's own tissue
+//! ([`crate::fetch::time_on`]).
 //!
 //! This module depends on nothing else of the crate, so that the kernels
 //! can ask it without an import circle through the check.
@@ -132,6 +132,35 @@ pub struct Choice {
     pub took: Duration,
 }
 
+impl Request {
+    /// The name `CEDEM_SIMD` and `--simd` take.
+    pub fn name(self) -> &'static str {
+        match self {
+            Request::Auto => "auto",
+            Request::Force(s) => s.name(),
+        }
+    }
+}
+
+impl Choice {
+    /// The choice as `summary.json` and `cedem bench` give it: what was
+    /// asked for, the level used, whether its check passed, the levels
+    /// whose check failed with what differed, and how long the checks took.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "requested": self.request.name(),
+            "level": self.level.name(),
+            "check_passed": !self.failures.iter().any(|(s, _)| *s == self.level),
+            "failed_checks": self
+                .failures
+                .iter()
+                .map(|(s, e)| serde_json::json!({ "level": s.name(), "difference": e }))
+                .collect::<Vec<_>>(),
+            "check_seconds": self.took.as_secs_f64(),
+        })
+    }
+}
+
 static REQUEST: OnceLock<Request> = OnceLock::new();
 static CHOICE: OnceLock<Choice> = OnceLock::new();
 
@@ -153,6 +182,27 @@ pub fn request(r: Request) -> Result<(), String> {
         return Err("the SIMD level is already chosen".into());
     }
     Ok(())
+}
+
+/// Refuses a level asked for by `CEDEM_SIMD` that this CPU lacks (the
+/// command line exits with status 2 on it): without this check the level
+/// would be checked as `auto` instead, which is not what was asked for.
+pub fn check_request() -> Result<(), String> {
+    match requested() {
+        Request::Force(s) if !s.on_this_cpu() => Err(format!(
+            "{ENV}={}: this CPU does not have the instructions of {} (it has {}); unset {ENV} \
+             or set it to auto, scalar{}",
+            s.name(),
+            s.paths(),
+            Simd::best_on_this_cpu().name(),
+            if Simd::Avx2.on_this_cpu() {
+                " or avx2"
+            } else {
+                ""
+            }
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// What this process asks for: `--simd` ([`request`]), else `CEDEM_SIMD`,
@@ -206,14 +256,33 @@ pub fn allows(s: Simd) -> bool {
 }
 
 /// A deliberate error in one lane result, for the tests of the check: the
-/// lowest bit of the first lane's value flipped in the trial of one level.
+/// lowest bit of one lane's value flipped in the trial of one level, in
+/// one path.
 #[cfg(test)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Fault {
-    /// In the force loop's lanes (`forces::lane_chunk`).
+    /// In the force loop's lanes, the first bead of every chunk
+    /// (`forces::lane_chunk`).
     Forces(Simd),
+    /// In the force loop's lanes, the first bead of every chunk but the
+    /// first.
+    LaterChunk(Simd),
+    /// The first group of four beads of a chunk that spans two rings.
+    RingSpan(Simd),
+    /// The first group of four beads of a chunk with more than one type,
+    /// where the pair table is read by type.
+    MixedTypes(Simd),
+    /// The first group of four beads of a chunk where the bending loop
+    /// takes its fallback (a ring ends inside the group).
+    BendingFallback(Simd),
+    /// The first bead of every chunk where bond damping is on.
+    Damping(Simd),
     /// In the integrator's lanes (`integrator::kick_drift_chunk`).
     KickDrift(Simd),
+    /// Two entries of a row swapped after a partial rebuild's lane fill.
+    PartialFill(Simd),
+    /// The check itself panics.
+    Panic(Simd),
 }
 
 /// The level a check steps a tissue with, on its thread.
@@ -232,27 +301,32 @@ thread_local! {
 /// injects `fault` (tests only).
 #[cfg(test)]
 pub(crate) fn tamper(fault: fn(Simd) -> Fault, x: &mut f64) {
-    if let Some(t) = TRIAL.with(Cell::get)
-        && t.fault == Some(fault(t.level))
-    {
+    if faulty(fault) {
         *x = f64::from_bits(x.to_bits() ^ 1);
     }
 }
 
-/// Runs `f` with the lane loops of `level` on this thread (and `fault`).
-pub(crate) fn at_level<T>(level: Simd, fault: Option<TestFault>, f: impl FnOnce() -> T) -> T {
-    let before = TRIAL.with(|t| {
-        t.replace(Some(Trial {
+/// Whether the check in progress on this thread injects `fault` (tests
+/// only).
+#[cfg(test)]
+pub(crate) fn faulty(fault: fn(Simd) -> Fault) -> bool {
+    TRIAL
+        .with(Cell::get)
+        .is_some_and(|t| t.fault == Some(fault(t.level)))
+}
+
+/// Sets the level (and `fault`) of this thread's lane loops for the rest
+/// of its life: the start of a worker of one of the check's pools.
+pub(crate) fn enter_trial(level: Simd, fault: Option<TestFault>) {
+    #[cfg(not(test))]
+    let _ = fault;
+    TRIAL.with(|t| {
+        t.set(Some(Trial {
             level,
             #[cfg(test)]
             fault,
         }))
     });
-    #[cfg(not(test))]
-    let _ = fault;
-    let out = f();
-    TRIAL.with(|t| t.set(before));
-    out
 }
 
 /// What a check may inject: a [`Fault`] in the tests.
@@ -267,11 +341,13 @@ pub(crate) type TestFault = std::convert::Infallible;
 /// the same values, so the same bits; which is faster depends on the
 /// machine (on CPUs whose microcode mitigates Gather Data Sampling a gather
 /// costs several times eight loads).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Fetch {
     /// `vgatherdpd` and `vpgatherdd`.
     Gather,
-    /// One 16-byte (or 4-byte) load per lane.
+    /// One 16-byte (or 4-byte) load per lane (the default until a
+    /// simulation has timed both: [`crate::fetch::time_on`]).
+    #[default]
     Loads,
 }
 
@@ -284,35 +360,11 @@ impl Fetch {
         }
     }
 
-    /// The faster of the two by `pass`, which fetches the positions of the
-    /// beads `order` (2 048 beads, 32 KiB, scattered) from `positions` once
-    /// and returns a checksum: the best of five passes each way. Panics if
-    /// the two checksums differ.
-    #[cfg(target_arch = "x86_64")]
-    pub(crate) fn faster_by(pass: impl Fn(Fetch, &[f64], &[u32]) -> f64) -> Fetch {
-        const BEADS: usize = 2048;
-        let positions: Vec<f64> = (0..2 * BEADS).map(|k| k as f64).collect();
-        let order: Vec<u32> = (0..BEADS as u32)
-            .map(|k| k.wrapping_mul(2_654_435_761) % BEADS as u32)
-            .collect();
-        let time = |how: Fetch| {
-            let mut best = std::time::Duration::MAX;
-            let mut sum = 0.0;
-            for _ in 0..5 {
-                let t = std::time::Instant::now();
-                sum = pass(how, &positions, &order);
-                best = best.min(t.elapsed());
-            }
-            (best, sum)
-        };
-        let (gather, a) = time(Fetch::Gather);
-        let (loads, b) = time(Fetch::Loads);
-        assert_eq!(a.to_bits(), b.to_bits(), "the two fetches disagree");
-        if loads < gather {
-            Fetch::Loads
-        } else {
-            Fetch::Gather
-        }
+    /// Parses `gathers` or `loads` (`CEDEM_FETCH`, `cedem bench --fetch`).
+    pub fn parse(s: &str) -> Option<Fetch> {
+        [Fetch::Gather, Fetch::Loads]
+            .into_iter()
+            .find(|f| f.name() == s)
     }
 }
 

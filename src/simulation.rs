@@ -2,13 +2,15 @@
 //! division checks and output frames. Knows nothing of files.
 
 use crate::config::{DomainKind, Scenario};
-use crate::forces::{self, Contacts, Kick, PairForces, Terms};
+use crate::fetch::{FetchBy, FetchChoice};
+use crate::forces::{self, Contacts, Fetch, ForceLoop, Kick, PairForces, Terms};
 use crate::growth::{self, Depends};
 use crate::initial::{self, InitialError};
 use crate::integrator::{self, Kicks};
 use crate::lifecycle::{self, Events};
 use crate::model::Model;
 use crate::neighbours::{BuildState, NeighbourList, PairRule};
+use crate::selfcheck::{Fixture, Stepper};
 use crate::tissue::Tissue;
 
 /// A numerical blow-up: what happened, and which parameter to change.
@@ -77,6 +79,17 @@ pub struct Simulation {
     /// [`Kicks::Done`] when its force loop also did the next opening kick
     /// (`tissue.vel` holds the next half-step velocities).
     owed: Kicks,
+    /// How the lane loops fetch, and why ([`Simulation::fetch_choice`]);
+    /// `None` until the first neighbour build.
+    fetch: Option<FetchChoice>,
+}
+
+/// Chooses and checks the SIMD level of this process once
+/// ([`crate::selfcheck::resolve`]), with the check's tissues stepped as
+/// simulations. Every public constructor of [`Simulation`] calls it, so
+/// no entry point runs an unchecked level.
+pub fn resolve_kernel() -> &'static crate::simd::Choice {
+    crate::selfcheck::resolve(Simulation::for_check)
 }
 
 /// Number of steps of `dt` in `interval` (at least 1).
@@ -94,9 +107,19 @@ impl Simulation {
 
     /// A simulation from a given state.
     pub fn from_state(scenario: Scenario, model: Model, tissue: Tissue) -> Simulation {
+        resolve_kernel();
         let mut sim = Self::assemble(scenario, model, tissue, Stats::default());
         sim.refresh();
         sim
+    }
+
+    /// A tissue of the SIMD self-check as a simulation, without the check
+    /// (which is in progress).
+    pub(crate) fn for_check(f: Fixture) -> Box<dyn Stepper> {
+        let mut sim = Self::assemble(f.scenario, f.model, f.tissue, Stats::default());
+        sim.terms = f.terms;
+        sim.refresh();
+        Box::new(sim)
     }
 
     /// The simulation around a state, with its schedule and an empty list.
@@ -121,6 +144,7 @@ impl Simulation {
             // `refresh`.
             contacts_at: tissue_step,
             owed: Kicks::Opening,
+            fetch: None,
         }
     }
 
@@ -137,11 +161,14 @@ impl Simulation {
         stats: Stats,
         list: &BuildState,
     ) -> Simulation {
+        resolve_kernel();
         let model = Model::from_scenario(&scenario);
         let mut sim = Self::assemble(scenario, model, tissue, stats);
         let t = &sim.tissue;
         sim.neighbours
             .restore(list, &t.bead_cell, &t.rings, &sim.model.domain, sim.rule);
+        sim.update_pressures();
+        sim.choose_fetch();
         sim
     }
 
@@ -179,15 +206,120 @@ impl Simulation {
         }
         self.rebuild_list();
         growth::set_pressures(&mut self.tissue, &self.model);
+        self.choose_fetch();
+        let terms = self.kernel_terms();
         forces::compute(
             &mut self.tissue,
             &self.model,
             &self.neighbours,
             self.scenario.run.seed,
-            self.terms,
+            terms,
             &mut self.pairs,
         );
         self.contacts_at = self.tissue.step;
+    }
+
+    /// How the lane loops of this simulation fetch scattered values, and
+    /// why: set by [`Terms::fetch`], forced by `CEDEM_FETCH`, or timed on
+    /// the tissue at its first neighbour build and again whenever the bead
+    /// count has doubled since ([`crate::fetch`]). Both ways give the same
+    /// bits, so the choice never changes a result.
+    pub fn fetch_choice(&self) -> FetchChoice {
+        self.fetch.unwrap_or(FetchChoice {
+            fetch: self.terms.fetching(),
+            by: FetchBy::NoLanes,
+        })
+    }
+
+    /// Which kernel this simulation's steps run, for `summary.json` and
+    /// `cedem bench`: the process's SIMD level and how its self-check went
+    /// (`null` where no entry point has resolved it), the force loop, and
+    /// the fetch with the timings behind it.
+    pub fn kernel(&self) -> serde_json::Value {
+        let how = forces::force_loop(
+            &self.model,
+            &self.neighbours,
+            self.tissue.n_beads(),
+            self.terms,
+        );
+        serde_json::json!({
+            "simd": crate::simd::choice().map(|c| c.to_json()),
+            "force_loop": how.name(),
+            "fetch": self.fetch_choice().to_json(),
+        })
+    }
+
+    /// The terms the force loop runs with: [`Simulation::terms`] with the
+    /// chosen fetch.
+    fn kernel_terms(&self) -> Terms {
+        Terms {
+            fetch: Some(self.fetch_choice().fetch),
+            ..self.terms
+        }
+    }
+
+    /// Makes or renews the fetch choice for the present state (the list
+    /// built, the pressures set): keeps one that still holds; else a fetch
+    /// set or forced; else, where a lane loop runs, times a few force
+    /// evaluations of this very tissue each way, alternating, into scratch
+    /// copies of the force arrays, so that the state is left as it was.
+    fn choose_fetch(&mut self) {
+        let beads = self.tissue.n_beads();
+        let how = forces::force_loop(&self.model, &self.neighbours, beads, self.terms);
+        let lanes = how != ForceLoop::Bead;
+        if let Some(c) = self.fetch {
+            let holds = match c.by {
+                FetchBy::NoLanes => !lanes,
+                FetchBy::Set => self.terms.fetch == Some(c.fetch),
+                FetchBy::Environment => true,
+                FetchBy::Timed { .. } => lanes && !c.stale_at(beads),
+            };
+            if holds {
+                return;
+            }
+        }
+        let choice = if let Some(f) = self.terms.fetch {
+            FetchChoice {
+                fetch: f,
+                by: FetchBy::Set,
+            }
+        } else if let Some(f) = crate::fetch::forced() {
+            FetchChoice {
+                fetch: f,
+                by: FetchBy::Environment,
+            }
+        } else if !lanes {
+            FetchChoice {
+                fetch: Fetch::default(),
+                by: FetchBy::NoLanes,
+            }
+        } else {
+            let t = &mut self.tissue;
+            let saved = (t.force.clone(), t.contact.clone());
+            let (model, nl, seed, terms) = (
+                &self.model,
+                &self.neighbours,
+                self.scenario.run.seed,
+                self.terms,
+            );
+            let pairs = &mut self.pairs;
+            let c = crate::fetch::time_on(beads, |f| {
+                let terms = Terms {
+                    fetch: Some(f),
+                    ..terms
+                };
+                forces::compute(t, model, nl, seed, terms, pairs);
+            });
+            (t.force, t.contact) = saved;
+            tracing::debug!(
+                "fetch: {} ({})",
+                c.fetch.name(),
+                c.to_json()["timed"].to_string()
+            );
+            c
+        };
+        self.neighbours.fetch = choice.fetch;
+        self.fetch = Some(choice);
     }
 
     /// Whether `tissue.contact` holds the contact forces of the current
@@ -219,6 +351,7 @@ impl Simulation {
         }
         let h = self.half_kick();
         self.update_pressures();
+        let terms = self.kernel_terms();
         let t = &mut self.tissue;
         let (force, vel) = (t.force.clone(), t.vel.clone());
         if recover {
@@ -229,7 +362,7 @@ impl Simulation {
             &self.model,
             &self.neighbours,
             self.scenario.run.seed,
-            self.terms,
+            terms,
             &mut self.pairs,
         );
         (t.force, t.vel) = (force, vel);
@@ -293,6 +426,7 @@ impl Simulation {
     /// Switches terms on or off (benchmarks); recomputes the forces.
     pub fn set_terms(&mut self, terms: Terms) {
         self.terms = terms;
+        self.fetch = None;
         self.refresh();
     }
 
@@ -377,13 +511,14 @@ impl Simulation {
             Kick::Now
         };
         self.update_pressures();
+        let terms = self.kernel_terms();
         let t = &mut self.tissue;
         self.owed = forces::compute_and_kick(
             t,
             &self.model,
             &self.neighbours,
             self.scenario.run.seed,
-            self.terms,
+            terms,
             h,
             contacts,
             kick,
@@ -461,6 +596,31 @@ impl Simulation {
                  (stability ratio {ratio:.2}, should be below 1). The last good state is kept."
             ),
         }
+    }
+}
+
+impl Stepper for Simulation {
+    fn step(&mut self, contacts: Contacts) -> Result<(), String> {
+        self.step_with(contacts)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }
+    fn tissue(&self) -> &Tissue {
+        &self.tissue
+    }
+    fn model(&self) -> &Model {
+        &self.model
+    }
+    fn neighbours(&self) -> &NeighbourList {
+        &self.neighbours
+    }
+    fn force_loop(&self) -> ForceLoop {
+        forces::force_loop(
+            &self.model,
+            &self.neighbours,
+            self.tissue.n_beads(),
+            self.terms,
+        )
     }
 }
 

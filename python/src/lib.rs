@@ -105,7 +105,7 @@ fn pool(threads: usize) -> PyResult<rayon::ThreadPool> {
 fn _cedem(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // The lane loops checked against the bead-by-bead ones before anything
     // uses them (`CEDEM_SIMD` forces a level).
-    cedem::selfcheck::resolve();
+    cedem::simulation::resolve_kernel();
     m.add("__version__", cedem::VERSION)?;
     m.add("BlowUp", m.py().get_type::<BlowUp>())?;
     m.add_class::<simulation::PySimulation>()?;

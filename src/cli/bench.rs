@@ -62,6 +62,7 @@ impl Bench<'_> {
             "list_entries_per_bead": entries,
             "pairs_in_range_per_bead": in_range,
             "force_loop": force_loop(&sim),
+            "kernel": sim.kernel(),
             "version": cedem::VERSION,
         });
         Ok(line.to_string())
@@ -96,6 +97,7 @@ impl Bench<'_> {
             "static_pairs_in_range_per_bead": list_occupancy(&fixed).1,
             "growing_over_grown_without_division": growth.bead_steps_per_second / grown.bead_steps_per_second,
             "force_loop": force_loop(&fixed),
+            "kernel": fixed.kernel(),
             "version": cedem::VERSION,
         });
         Ok(line.to_string())
@@ -110,7 +112,7 @@ fn force_loop(sim: &cedem::simulation::Simulation) -> String {
         cedem::forces::force_loop(&sim.model, &sim.neighbours, sim.tissue.n_beads(), sim.terms);
     match how {
         ForceLoop::Bead => how.name().into(),
-        _ => format!("{}, {}", how.name(), sim.terms.fetching().name()),
+        _ => format!("{}, {}", how.name(), sim.fetch_choice().fetch.name()),
     }
 }
 

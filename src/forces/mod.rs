@@ -46,9 +46,10 @@ pub struct Terms {
     /// bead-by-bead loop: the same bits, slower (for comparisons: `cedem
     /// bench --scalar`).
     pub lanes: bool,
-    /// How the lane loops fetch scattered values; `None`: the faster way on
-    /// this machine ([`crate::fetch::fastest`]). The same bits either way (`cedem
-    /// bench --fetch`).
+    /// How the lane loops fetch scattered values; `None`: the way a
+    /// `Simulation` chose by timing both on its tissue ([`crate::fetch`]),
+    /// or `CEDEM_FETCH`, or loads where nothing chose. The same bits
+    /// either way (`cedem bench --fetch`).
     pub fetch: Option<Fetch>,
 }
 
@@ -64,10 +65,9 @@ impl Default for Terms {
 }
 
 impl Terms {
-    /// How the lane loops fetch: `fetch`, or the faster way on this
-    /// machine where it is not set.
+    /// How the lane loops fetch: `fetch`, else `CEDEM_FETCH`, else loads.
     pub fn fetching(&self) -> Fetch {
-        self.fetch.unwrap_or_else(crate::fetch::fastest)
+        self.fetch.or_else(crate::fetch::forced).unwrap_or_default()
     }
 
     /// All terms but friction and pressure (the LAMMPS comparison's physics).
@@ -589,16 +589,49 @@ fn lane_chunk(
             k
         }
     };
-    // The self-check's deliberate error in one lane (tests only).
+    // The self-check's deliberate errors in one lane (tests only).
     #[cfg(test)]
     if k > 0 {
-        crate::simd::tamper(crate::simd::Fault::Forces, &mut f_out[0].x);
+        faults(e, i0, &mut f_out[..k]);
     }
     k
 }
 
+/// The self-check's deliberate errors ([`crate::simd::Fault`]): the lowest
+/// bit of one lane's force flipped in the path each names, in the chunk of
+/// beads from `i0` whose lane results are `f`.
+#[cfg(all(test, target_arch = "x86_64"))]
+fn faults(e: &wide::Eight, i0: usize, f: &mut [DVec2]) {
+    use crate::simd::{Fault, tamper};
+    tamper(Fault::Forces, &mut f[0].x);
+    if i0 >= CHUNK {
+        tamper(Fault::LaterChunk, &mut f[0].x);
+    }
+    if e.bond_damping != 0.0 {
+        tamper(Fault::Damping, &mut f[0].x);
+    }
+    let groups = (0..f.len() / 4).map(|g| (g * 4, i0 + g * 4));
+    let spans = |b: usize| (b..b + 4).any(|i| e.bead_cell[i] != e.bead_cell[b]);
+    if let Some((k, _)) = groups.clone().find(|&(_, b)| spans(b)) {
+        tamper(Fault::RingSpan, &mut f[k].x);
+    }
+    let by_type = e.adhesion.all.is_none() || e.friction.all.is_none();
+    let mixed = |b: usize| (b..b + 4).any(|i| e.bead_type[i] != e.bead_type[b]);
+    if let Some((k, _)) = groups.clone().find(|&(_, b)| by_type && mixed(b)) {
+        tamper(Fault::MixedTypes, &mut f[k].x);
+    }
+    // The bending loop's fallback: a ring ends inside the group.
+    let falls_back = |b: usize| (b + 1..b + 4).any(|i| e.prev[i] as usize != i - 1);
+    if let Some((k, _)) = groups
+        .clone()
+        .find(|&(_, b)| e.bending != 0.0 && falls_back(b))
+    {
+        tamper(Fault::BendingFallback, &mut f[k].x);
+    }
+}
+
 /// Beads per parallel work item (a multiple of 8, for the lane loops).
-const CHUNK: usize = 512;
+pub const CHUNK: usize = 512;
 
 /// Blocks of eight pairs per parallel work item of the pair forces.
 #[cfg(target_arch = "x86_64")]

@@ -77,7 +77,7 @@ pub(super) struct Eight<'a> {
     pub walls: bool,
     pub noise: Option<Noise<'a>>,
     /// How scattered values are fetched: gathers or plain loads (the same
-    /// values; [`crate::fetch::fastest`]).
+    /// values; [`crate::fetch`]).
     pub fetch: Fetch,
     /// Whether the contact forces are wanted ([`super::Contacts::Record`]);
     /// the four-lane loop then stores them, else it skips their store.

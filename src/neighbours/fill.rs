@@ -35,6 +35,9 @@ pub(super) struct RowFill<'a> {
     pub(super) lanes: bool,
     /// Whether the AVX2 fill ([`four`]) may be used (where `lanes` is not).
     pub(super) four: bool,
+    /// How the AVX-512 fill fetches candidates' positions
+    /// ([`NeighbourList::fetch`](super::NeighbourList)).
+    pub(super) fetch: crate::simd::Fetch,
 }
 
 impl RowFill<'_> {

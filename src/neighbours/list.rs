@@ -55,6 +55,10 @@ pub struct NeighbourList {
     /// rows it refills.
     pub(super) movers: Vec<u32>,
     pub(super) affected: Vec<u32>,
+    /// How the AVX-512 fill fetches scattered positions: the simulation's
+    /// choice for its force loop ([`crate::fetch`]); the same rows either
+    /// way.
+    pub fetch: crate::simd::Fetch,
 }
 
 impl NeighbourList {
@@ -177,6 +181,7 @@ impl NeighbourList {
             rule,
             lanes: !self.scalar && RowFill::lanes_available(n),
             four: !self.scalar && RowFill::four_available(n),
+            fetch: self.fetch,
         };
         // The lanes' fill also counts the pairs each bead leads, for the
         // half list, while the row is in registers.

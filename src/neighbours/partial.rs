@@ -118,6 +118,7 @@ impl NeighbourList {
             rule,
             lanes: !self.scalar && RowFill::lanes_available(n),
             four: !self.scalar && RowFill::four_available(n),
+            fetch: self.fetch,
         };
         let rows = Rows {
             list: Disjoint(self.list.as_mut_ptr()),
@@ -155,6 +156,16 @@ impl NeighbourList {
             .any(|over| over);
         if overflow {
             return self.build(pos, bead_cell, rings, domain, rule);
+        }
+        // The self-check's deliberate error in the lanes' fill (tests
+        // only): two entries of a refilled row swapped.
+        #[cfg(test)]
+        if (fill.lanes || fill.four)
+            && crate::simd::faulty(crate::simd::Fault::PartialFill)
+            && let Some(&i) = self.affected.iter().find(|&&i| self.count[i as usize] >= 2)
+        {
+            let at = i as usize * self.stride;
+            self.list.swap(at, at + 1);
         }
         self.finish(bead_cell, rings, started);
         self.partial_rebuilds += 1;

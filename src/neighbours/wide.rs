@@ -217,7 +217,7 @@ pub(super) unsafe fn fill_bin(f: &RowFill, bin: usize, out: Rows) -> usize {
     let mut m = 0usize;
     let mut pack = Packer::new();
     let mut fits = true;
-    let fetch = crate::fetch::fastest();
+    let fetch = f.fetch;
     let flat = f.pos.as_ptr() as *const f64;
     // Stores the register's `filled` candidates (and their positions)
     // at `m`.
