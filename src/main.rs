@@ -434,11 +434,9 @@ fn main() -> ExitCode {
                 }
                 Err(e) => {
                     eprintln!("error: {e}");
-                    // A scenario that cannot start and a directory another
-                    // process holds are refusals; the rest are failures.
-                    let refused =
-                        e.starts_with("initial state") || e.starts_with(cedem::lock::REFUSED);
-                    ExitCode::from(if refused { 2 } else { 1 })
+                    // A scenario that cannot start, a directory that holds
+                    // a run or that another process holds are bad input.
+                    ExitCode::from(e.exit_code())
                 }
             }
         }

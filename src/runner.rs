@@ -87,6 +87,46 @@ const RUN_FILES: [&str; 4] = [
     checkpoint::FILE_NAME,
 ];
 
+/// Why [`run`] did not start or finish a run.
+#[derive(Debug, Clone)]
+pub enum RunError {
+    /// The directory already holds a run and `force` is not set; nothing
+    /// was written. Bad input: exit status 2.
+    Exists(String),
+    /// The scenario's initial state cannot be built, or another process
+    /// holds the directory; nothing was written. Bad input: exit status 2.
+    Refused(String),
+    /// The run started but failed (an I/O error): exit status 1.
+    Failed(String),
+}
+
+impl RunError {
+    /// The exit status of the command line for this error (docs/guide.md):
+    /// 2 for bad input, 1 for the rest.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            RunError::Exists(_) | RunError::Refused(_) => 2,
+            RunError::Failed(_) => 1,
+        }
+    }
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::Exists(e) | RunError::Refused(e) | RunError::Failed(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+impl From<String> for RunError {
+    fn from(e: String) -> Self {
+        RunError::Failed(e)
+    }
+}
+
 /// Why [`resume`] did not continue a run.
 #[derive(Debug, Clone)]
 pub enum ResumeError {
@@ -116,7 +156,7 @@ impl std::fmt::Display for ResumeError {
 }
 
 /// Runs a validated scenario into `opts.out`.
-pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Report, String> {
+pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Report, RunError> {
     crate::simulation::resolve_kernel();
     let pool = pool(opts.threads)?;
     let threads = pool.current_num_threads();
@@ -147,9 +187,9 @@ pub fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
 /// Makes `out` ready for a new run and takes its lock: refused when another
 /// process holds the directory (even with `force`), or when it holds a run
 /// and `force` is not set (then nothing is written).
-fn prepare_dir(out: &Path, force: bool) -> Result<DirLock, String> {
+fn prepare_dir(out: &Path, force: bool) -> Result<DirLock, RunError> {
     if let Some(refusal) = lock::holder(out) {
-        return Err(refusal);
+        return Err(RunError::Refused(refusal));
     }
     if out.exists() {
         let taken: Vec<&str> = RUN_FILES
@@ -158,17 +198,23 @@ fn prepare_dir(out: &Path, force: bool) -> Result<DirLock, String> {
             .filter(|f| out.join(f).exists())
             .collect();
         if !taken.is_empty() && !force {
-            return Err(format!(
+            return Err(RunError::Exists(format!(
                 "{} already holds a run ({}); continue it with `cedem resume {}`, choose another \
                  --out, or pass --force to overwrite it",
                 out.display(),
                 taken.join(", "),
                 out.display()
-            ));
+            )));
         }
     }
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    let held = lock::lock(out)?;
+    let held = lock::lock(out).map_err(|e| {
+        if e.starts_with(lock::REFUSED) {
+            RunError::Refused(e)
+        } else {
+            RunError::Failed(e)
+        }
+    })?;
     // A stale checkpoint must never resume into the new run's outputs,
     // nor a stale VTK series make a resume write one.
     for f in [checkpoint::FILE_NAME, checkpoint::BLOWUP_FILE_NAME] {
@@ -181,11 +227,11 @@ fn prepare_dir(out: &Path, force: bool) -> Result<DirLock, String> {
     Ok(held)
 }
 
-fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<Report, String> {
+fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<Report, RunError> {
     // Build the initial state before touching the disk: a scenario that
     // cannot start writes nothing.
     let sim = Simulation::new(scenario.clone())
-        .map_err(|e| format!("initial state: key `{}`: {}", e.key, e.message))?;
+        .map_err(|e| RunError::Refused(format!("initial state: key `{}`: {}", e.key, e.message)))?;
     // Held until the run returns; the kernel releases it if the process dies.
     let _lock = prepare_dir(&opts.out, opts.force)?;
     let out = &opts.out;
@@ -223,7 +269,7 @@ fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<
         crate::simd::level().name()
     );
     let ran = s.drive()?;
-    s.finish(ran, threads, None)
+    Ok(s.finish(ran, threads, None)?)
 }
 
 fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeError> {

@@ -65,12 +65,9 @@ pub fn run<'py>(
     // signal handler does.
     let worker = std::thread::spawn(move || runner::run(scenario, &opts));
     let (result, interrupted) = join_stopping_on_ctrl_c(py, worker, &stop, "the run")?;
-    let report = result.map_err(|e| {
-        if e.contains("already holds a run") {
-            PyFileExistsError::new_err(e)
-        } else {
-            PyOSError::new_err(e)
-        }
+    let report = result.map_err(|e| match e {
+        runner::RunError::Exists(e) => PyFileExistsError::new_err(e),
+        e => PyOSError::new_err(e.to_string()),
     })?;
     if let Some(e) = interrupted {
         return Err(e);

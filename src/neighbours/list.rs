@@ -145,18 +145,6 @@ impl NeighbourList {
         0.25 * self.skin * self.skin
     }
 
-    /// Whether some bead moved more than half the skin since the last build
-    /// (or the bead count changed).
-    pub fn needs_rebuild(&self, pos: &[DVec2]) -> bool {
-        if pos.len() != self.reference.len() {
-            return true;
-        }
-        let lim = self.moved_limit2();
-        pos.par_iter()
-            .zip(self.reference.par_iter())
-            .any(|(p, r)| (*p - *r).length_squared() > lim)
-    }
-
     /// Rebuilds from scratch. `bead_cell` and `rings` say which beads share a ring.
     pub fn build(
         &mut self,

@@ -130,7 +130,7 @@ pub fn polydata(rec: &FrameRecord, domain: &Domain) -> Result<Vtk, String> {
         Attribute::DataArray(DataArray::new("cell_id", 1).with_data(int64(&rec.bead_cell_id))),
     ];
     Ok(Vtk {
-        version: Version::new((1, 0)),
+        version: Version::new_xml(1, 0),
         byte_order: ByteOrder::LittleEndian,
         title: String::new(),
         file_path: None,

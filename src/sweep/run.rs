@@ -184,7 +184,9 @@ fn start(scenario: &Scenario, opts: &RunOptions) -> Result<Outcome, String> {
     remove(&opts.out.join("summary.json"))?;
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| format!("cannot create {}: {e}", opts.out.display()))?;
-    runner::run(scenario.clone(), opts).map(|r| r.outcome)
+    runner::run(scenario.clone(), opts)
+        .map(|r| r.outcome)
+        .map_err(|e| e.to_string())
 }
 
 /// Resumes the run from its checkpoint, or starts it again when the

@@ -140,7 +140,7 @@ fn same_seed_same_bits_at_1_2_4_threads_and_other_seeds_differ() {
 /// Every SIMD level this CPU has can be forced (`--simd`, `CEDEM_SIMD`):
 /// `cedem bench` then reports its force loop, and a run gives the same bits
 /// on each (checksum, tables, every trajectory frame). A level the CPU
-/// lacks is refused by `--simd` (status 2) and capped by `CEDEM_SIMD`.
+/// lacks is refused by `--simd` and by `CEDEM_SIMD` (status 2).
 #[test]
 fn every_simd_level_can_be_forced_and_gives_the_same_bits() {
     use cedem::simd::Simd;
@@ -162,7 +162,15 @@ fn every_simd_level_can_be_forced_and_gives_the_same_bits() {
                 .env("CEDEM_SIMD", level.name())
                 .output()
                 .unwrap();
-            assert!(r.status.success() && stderr(&r).contains("does not have"));
+            // Refused the same way: a level the CPU lacks is never run
+            // unchecked, nor silently replaced.
+            assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+            let err = stderr(&r);
+            assert!(err.contains("does not have"), "{err}");
+            assert!(
+                err.contains(&format!("CEDEM_SIMD={}", level.name())),
+                "{err}"
+            );
             continue;
         }
         let r = Command::new(env!("CARGO_BIN_EXE_cedem"))

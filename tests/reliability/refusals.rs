@@ -19,7 +19,8 @@ fn an_existing_run_is_refused_naming_force_and_resume() {
     assert!(cedem(&args).status.success());
     let before = std::fs::read(out.join("trajectory.gsd")).unwrap();
     let r = cedem(&args);
-    assert_eq!(r.status.code(), Some(1));
+    // Bad input, as docs/guide.md gives it.
+    assert_eq!(r.status.code(), Some(2));
     let err = stderr(&r);
     assert!(err.contains("--force"), "{err}");
     assert!(err.contains(&format!("cedem resume {o}")), "{err}");
@@ -29,6 +30,7 @@ fn an_existing_run_is_refused_naming_force_and_resume() {
         std::fs::remove_file(out.join(f)).unwrap();
     }
     let r = cedem(&args);
+    assert_eq!(r.status.code(), Some(2));
     assert!(stderr(&r).contains("checkpoint.ckpt"), "{}", stderr(&r));
     // --force starts afresh and removes the stale checkpoint first.
     let mut forced = args.to_vec();
