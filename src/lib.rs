@@ -3,8 +3,10 @@
 //! pressure, divided along chosen lines once they pass an area, and in
 //! contact through repulsion, adhesion and inter-membrane friction.
 //!
-//! The model is specified in `MODEL.md` (shipped beside the project as
-//! `../shared/MODEL.md`); `ARCHITECTURE.md` describes the data flow.
+//! The model, every term with its formula, units, default and source, is
+//! `docs/model.md` (the "MODEL.md §N" of comments: the spec it was written
+//! from, whose section numbers docs/model.md keeps); `ARCHITECTURE.md`
+//! describes the data flow.
 
 pub mod analysis;
 #[cfg(target_arch = "x86_64")]

@@ -182,6 +182,20 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Judge the paper's claims read off one frame (1: soft cells overrun
+    /// stiff ones, pressed into veins; 2: force peaks on stiff cells) on a
+    /// frame of a stiff/soft run; prints the claims as a Markdown table (or
+    /// JSON).
+    Claims {
+        /// The run's output directory.
+        dir: PathBuf,
+        /// Frame: index from 0, negative from the end (-1 = last).
+        #[arg(long, default_value_t = -1, allow_negative_numbers = true)]
+        frame: i64,
+        /// Print the claims as JSON instead.
+        #[arg(long)]
+        json: bool,
+    },
     /// Draw snapshots of frames of a run (PNG and SVG), or a movie of them.
     Render {
         /// The run's output directory.
@@ -495,24 +509,11 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Command::Claims { dir, frame, json } => {
+            print_claims(cedem::analysis::compare::frame_claims(&dir, frame), json)
+        }
         Command::Compare { mu0, mu20, json } => {
-            match cedem::analysis::compare::friction_claims(&mu0, &mu20) {
-                Ok(c) if json => {
-                    println!(
-                        "{}",
-                        serde_json::to_string_pretty(&c).expect("claims serialise")
-                    );
-                    ExitCode::SUCCESS
-                }
-                Ok(c) => {
-                    print!("{}", cedem::analysis::claims::table(&c));
-                    ExitCode::SUCCESS
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(1)
-                }
-            }
+            print_claims(cedem::analysis::compare::friction_claims(&mu0, &mu20), json)
         }
         Command::Analyze {
             dir,
@@ -759,4 +760,28 @@ fn load(path: &Path, set: &[String]) -> Result<Scenario, ExitCode> {
         return Err(report(vec![err]));
     }
     Ok(s)
+}
+
+/// Prints claims as a Markdown table (or JSON); an error to stderr, exit 1.
+fn print_claims(
+    claims: Result<Vec<cedem::analysis::claims::Claim>, String>,
+    json: bool,
+) -> ExitCode {
+    match claims {
+        Ok(c) if json => {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&c).expect("claims serialise")
+            );
+            ExitCode::SUCCESS
+        }
+        Ok(c) => {
+            print!("{}", cedem::analysis::claims::table(&c));
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
 }

@@ -808,6 +808,13 @@ impl<'a> RunInProgress<'a> {
         };
         let wall = ran.wall;
         let mut summary = state_summary(sim, &frame);
+        // Over every frame of the run, resumed ones included (the series
+        // travels in the checkpoint).
+        let integrity = measure::integrity::Integrity::of_timeseries(
+            &self.series,
+            scenario.contact.repulsion_range,
+        )
+        .map_or(serde_json::Value::Null, |i| json!(i));
         let wall_rate = if wall > 0.0 {
             ran.bead_steps / wall
         } else {
@@ -825,6 +832,7 @@ impl<'a> RunInProgress<'a> {
                 ("resumed_from_step", json!(resumed_from)),
                 ("wall_seconds", json!(wall)),
                 ("bead_steps_per_second", json!(wall_rate)),
+                ("integrity", integrity),
             ]
             .map(|(k, v)| (k.to_string(), v)),
         );

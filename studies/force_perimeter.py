@@ -17,7 +17,7 @@ criterion), of the mean `F_c / L` per cell (the load per unit length of
 membrane), and of the mean perimeter `L`. `--every K`: the `F_c` and perimeter
 ratios at every K-th frame. `--self-contact`: the mean stiff `F_c` again with
 each bead's repulsion from the beads of its own ring more than 2 apart along it
-(MODEL.md §2.3) added to its contact force before the magnitude is taken, and
+(docs/model.md §2.3) added to its contact force before the magnitude is taken, and
 the number of stiff rings that touch themselves; reads `trajectory.gsd` (needs
 the `gsd` package). Needs pandas.
 """
@@ -51,12 +51,32 @@ def ratios(cells):
     return m.loc["stiff"] / m.loc["soft"]
 
 
+def ring_self_contact(x, box, k_r, r_r):
+    """The repulsion on each bead of one ring from the beads of the same ring
+    more than 2 apart along it, closer than `r_r` (docs/model.md §2.3), and whether
+    any pair is that close. `x`: the ring's bead positions in order, (n, 2);
+    `box`: the periodic box's side lengths (Lx, Ly), separations taken as
+    their minimum image, as the engine takes them (None: an open plane)."""
+    d = x[:, None, :] - x[None, :, :]
+    if box is not None:
+        box = np.asarray(box, dtype=float)
+        d -= box * np.round(d / box)
+    r = np.linalg.norm(d, axis=2)
+    n = len(x)
+    sep = np.abs(np.arange(n)[:, None] - np.arange(n)[None, :])
+    sep = np.minimum(sep, n - sep)
+    near = (sep > 2) & (r < r_r)
+    mag = np.where(near, k_r * (r_r - r), 0.0) / np.where(near, r, 1.0)
+    return (mag[:, :, None] * d).sum(axis=1), bool(near.any())
+
+
 def self_contact(run, sc, time):
     """(mean stiff F_c, the same with self-contact, stiff rings touching
     themselves, stiff rings) at the frame at `time`."""
     import gsd.hoomd
 
     k_r, r_r = sc["contact"]["repulsion_stiffness"], sc["contact"]["repulsion_range"]
+    box = sc["domain"]["size"] if sc["domain"].get("kind", "periodic") == "periodic" else None
     with gsd.hoomd.open(os.path.join(run, "trajectory.gsd"), "r") as t:
         f = next(f for f in t if abs(float(f.log["time"][0]) - time) < 1e-9)
     pos = f.particles.position[:, :2].astype(float)
@@ -67,18 +87,10 @@ def self_contact(run, sc, time):
     plain, with_self, touching = [], [], 0
     for c in stiff:
         idx = np.flatnonzero(cell_of == c)
-        x = pos[idx]
-        d = x[:, None, :] - x[None, :, :]
-        r = np.linalg.norm(d, axis=2)
-        n = len(idx)
-        sep = np.abs(np.arange(n)[:, None] - np.arange(n)[None, :])
-        sep = np.minimum(sep, n - sep)
-        near = (sep > 2) & (r < r_r)
-        mag = np.where(near, k_r * (r_r - r), 0.0) / np.where(near, r, 1.0)
-        f_self = (mag[:, :, None] * d).sum(axis=1)
+        f_self, touches = ring_self_contact(pos[idx], box, k_r, r_r)
         plain.append(np.linalg.norm(force[idx], axis=1).sum())
         with_self.append(np.linalg.norm(force[idx] + f_self, axis=1).sum())
-        touching += bool(near.any())
+        touching += touches
     return np.mean(plain), np.mean(with_self), touching, len(stiff)
 
 

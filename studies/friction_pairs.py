@@ -53,6 +53,22 @@ def pairs(out):
             for vals, g in t.groupby(keys, sort=True)]
 
 
+def held(claim, name):
+    """Whether the part `name` of a claim (cedem compare --json) holds."""
+    parts = [p for p in claim["parts"] if p["name"] == name]
+    if len(parts) != 1:
+        sys.exit(f"error: claim {claim['id']} has no part `{name}`: {[p['name'] for p in claim['parts']]}")
+    return parts[0]["holds"] is True
+
+
+def tail(claim, mu):
+    """Whether claim 6's exponential-tail parts at `mu` (mu0, mu20) all hold."""
+    parts = [p for p in claim["parts"] if p["name"].startswith("tail_") and p["name"].endswith("_" + mu)]
+    if not parts:
+        sys.exit(f"error: claim {claim['id']} has no tail parts at {mu}")
+    return all(p["holds"] is True for p in parts)
+
+
 def claim6a(cedem, out, t):
     """Per seed: whether each part of claim 6a holds, as `cedem compare` judges
     the μ = 0 run against the μ = 20 run (its claim 6: both tails, the fraction
@@ -66,10 +82,7 @@ def claim6a(cedem, out, t):
         if r.returncode != 0:
             sys.exit(f"error: cedem compare {d[0.0]} {d[20.0]}: {r.stderr.strip()}")
         c = next(c for c in json.loads(r.stdout) if c["id"] == "6")
-        parts = [p for p in c["measured"].split("; ") if p.endswith("✓") or p.endswith("✗")]
-        if len(parts) != 4:
-            sys.exit(f"error: claim 6 of {d[0.0]} and {d[20.0]} has {len(parts)} parts, not 4: {c['measured']}")
-        rows.append([p.endswith("✓") for p in parts])
+        rows.append([tail(c, "mu0"), tail(c, "mu20"), held(c, "high_force"), held(c, "max_force")])
     return np.array(rows)
 
 

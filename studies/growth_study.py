@@ -15,10 +15,10 @@ same command again goes on where it stopped. Written into OUT:
   empty: cannot tell), ``clean`` (every run of the point without crossing
   membranes and opened bonds, docs/growth-study.md), the largest crossings per
   cell and bond over the runs, and the deaths in the inclusion at both μ, in
-  all and by type;
+  all and by type (the numbers from each claim's parts in ``claims.json``);
 - ``summary.csv`` and ``summary.md``: one row per point: for each claim the
   fraction of seeds on which it holds and the run is clean, the fraction of
-  clean seeds, and the mean fraction of each claim's parts (its ✓ and ✗) that
+  clean seeds, and the mean fraction of each claim's judged parts that
   hold; where the study names the seeds its numbers were tuned on
   (``tuned = [...]``), the same again over the other seeds alone;
   ``summary.md`` ends with friction's effects per point, seed by seed (the
@@ -31,7 +31,6 @@ by ``cargo build --release``).
 
 import argparse
 import json
-import re
 import os
 import subprocess
 import sys
@@ -100,13 +99,21 @@ def run_point(cedem, spec, point, seed, out, scenarios):
     return d, r.returncode
 
 
-# (columns, pattern, claim): the numbers of claim 3's and claim 5's parts, in
-# the order the pattern's groups give them.
+# (claim, part, {column: measured key}): the numbers of claim 3's and claim 5's
+# parts that friction's effects are read from (claims.json's `parts`).
 FRICTION = [
-    (("cells_mu20", "cells_mu0"), r"N (\d+) \(μ=20\) vs (\d+) \(μ=0\)", "3"),
-    (("porosity_mu20", "porosity_mu0"), r"porosity ([0-9.e+-]+) \(μ=20\) vs ([0-9.e+-]+) \(μ=0\)", "3"),
-    (("growth_mu0", "growth_mu20"), r"soft growth ×([0-9.e+-]+) \(μ=0\) vs ×([0-9.e+-]+) \(μ=20\)", "5"),
+    ("3", "count", {"cells_mu0": "mu0", "cells_mu20": "mu20"}),
+    ("3", "porosity", {"porosity_mu0": "mu0", "porosity_mu20": "mu20"}),
+    ("5", "growth", {"growth_mu0": "mu0", "growth_mu20": "mu20"}),
 ]
+
+
+def part(claims, claim, name):
+    """The part `name` of claim `claim` in claims.json's claims, or None."""
+    for c in claims:
+        if c["id"] == claim:
+            return next((p for p in c["parts"] if p["name"] == name), None)
+    return None
 
 
 def row(point, seed, d, code):
@@ -118,8 +125,8 @@ def row(point, seed, d, code):
         return r
     for c in j["claims"]:
         r[f"claim_{c['id']}"] = {True: 1, False: 0}.get(c["holds"])
-        held, failed = c["measured"].count("✓"), c["measured"].count("✗")
-        r[f"parts_{c['id']}"] = held / (held + failed) if held + failed else None
+        judged = [p["holds"] for p in c["parts"] if not p["note"] and p["holds"] is not None]
+        r[f"parts_{c['id']}"] = sum(judged) / len(judged) if judged else None
     r["clean"] = int(j["clean"])
     runs = {i["run"]: i for i in j["integrity"]}
     r["max_crossings_per_cell"] = max(i["crossings_per_cell"] for i in j["integrity"])
@@ -131,17 +138,16 @@ def row(point, seed, d, code):
         by_type = dict(runs.get(run, {}).get("deaths_by_type", []))
         for t in ("soft", "stiff"):
             r[f"deaths_{t}_inclusion_{mu}"] = by_type.get(t, 0)
-    m = {c["id"]: c["measured"] for c in j["claims"]}
     # Friction's effects, μ = 20 against μ = 0, from claims 3 and 5's parts.
-    for columns, pattern, claim in FRICTION:
-        hit = re.search(pattern, m.get(claim, ""))
-        if hit:
-            for column, value in zip(columns, hit.groups()):
-                r[column] = float(value)
+    for claim, name, columns in FRICTION:
+        p = part(j["claims"], claim, name)
+        if p is not None:
+            for column, key in columns.items():
+                r[column] = p["measured"].get(key)
+    m = {c["id"]: c["measured"] for c in j["claims"]}
     r["measured_1"] = m.get("1", "")
     r["measured_2"] = m.get("2", "")
     return r
-
 
 
 def summarise(df, which="all"):

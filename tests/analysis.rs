@@ -550,6 +550,30 @@ fn claims_hold_or_fail_by_their_numbers() {
         claims::claim3(measured(&m, &few), measured(&m, &many)).holds,
         Some(false)
     );
+    // Each part carries its numbers, comparison, threshold and verdict.
+    let c = claims::claim3(measured(&m, &many), measured(&m, &few));
+    let count = c.parts.iter().find(|p| p.name == "count").unwrap();
+    assert_eq!(count.measured["mu0"], 10.0);
+    assert_eq!(count.measured["mu20"], 8.0);
+    assert_eq!(
+        (count.value, count.comparison, count.threshold),
+        (8.0, Some(claims::Op::Below), claims::Threshold::Value(10.0))
+    );
+    assert_eq!(count.holds, Some(true));
+    let porosity = c.parts.iter().find(|p| p.name == "porosity").unwrap();
+    assert!((porosity.measured["mu20"] - 0.15).abs() < 1e-12);
+    assert_eq!(porosity.holds, Some(true));
+    assert!(c.not_reproduced.is_none());
+    // The claims this model does not reproduce say why.
+    assert!(
+        claims::claim2(measured(&m, &hi))
+            .not_reproduced
+            .is_some_and(|w| w.contains("per unit length"))
+    );
+    let j = serde_json::to_value(&c).unwrap();
+    assert_eq!(j["parts"][0]["name"], "count");
+    assert_eq!(j["parts"][0]["comparison"], "<");
+    assert_eq!(j["parts"][0]["threshold"], 10.0);
 
     // Claim 4: a main peak at 0.85 A_div, a second one at 0.2 at μ = 0.
     let mut two_peaks = vec![(1u16, 0.87, 0.9, 1.0); 20];
@@ -568,6 +592,17 @@ fn claims_hold_or_fail_by_their_numbers() {
     let c = claims::claim1(measured(&m, &f2));
     assert_eq!(c.holds, Some(false), "{c:?}");
     assert!(c.measured.contains("stiff clusters"), "{}", c.measured);
+    let part = |name: &str| c.parts.iter().find(|p| p.name == name).unwrap();
+    assert_eq!(part("connected").holds, Some(false));
+    assert_eq!(
+        part("stiff_area").threshold,
+        claims::Threshold::Value(claims::WELL_BELOW_ADIV)
+    );
+    assert_eq!(part("stiff_area").holds, Some(true));
+    assert_eq!(
+        part("stiff_circularity").holds,
+        Some(claims::veins(0.0, part("stiff_circularity").value))
+    );
 
     // Claim 6: exponential samples; μ = 20 with fewer high-force cells but
     // a larger maximum.

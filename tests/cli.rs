@@ -523,6 +523,17 @@ fn compare_judges_the_friction_claims_on_two_runs() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let s: serde_json::Value =
             serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+        // The run's integrity over its frames, as numbers.
+        let i = &s["integrity"];
+        assert_eq!(i["bond_limit"], 0.24, "2 r_R: {i}");
+        assert!(i["max_bond"].as_f64().unwrap() >= s["max_bond"].as_f64().unwrap());
+        assert_eq!(i["coverage"], s["coverage"]);
+        assert!(i["crossings_per_cell"].as_f64().unwrap() >= 0.0);
+        assert_eq!(
+            i["clean"],
+            i["crossings_per_cell"].as_f64().unwrap() < 0.05
+                && i["max_bond"].as_f64().unwrap() <= 0.24
+        );
         (dir, s["cells"]["total"].as_u64().unwrap())
     };
     let (short, n_short) = run("short", "0.06");
@@ -559,6 +570,15 @@ fn compare_judges_the_friction_claims_on_two_runs() {
         c3["measured"]
     );
     assert_eq!(c3["holds"], true);
+    // Its parts as numbers: the count part compares N(μ=20) with N(μ=0).
+    let count = &c3["parts"][0];
+    assert_eq!(count["name"], "count");
+    assert_eq!(count["measured"]["mu0"], n_long as f64);
+    assert_eq!(count["measured"]["mu20"], n_short as f64);
+    assert_eq!(count["comparison"], "<");
+    assert_eq!(count["threshold"], n_long as f64);
+    assert_eq!(count["holds"], true);
+    assert!(c[2]["not_reproduced"].is_string() && c3["not_reproduced"].is_null());
     assert_eq!(claim3(&claims(&short, &long))["holds"], false);
     assert_eq!(claim3(&claims(&long, &long))["holds"], false);
     // The table, and a clear error for a directory that is not a run.
@@ -571,5 +591,25 @@ fn compare_judges_the_friction_claims_on_two_runs() {
     ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("none"));
+    // Claims 1 and 2 on one frame of a run, as JSON with their parts.
+    let o = cedem(&["claims", "--json", long.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c: Vec<serde_json::Value> = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(c.len(), 2);
+    assert_eq!((&c[0]["id"], &c[1]["id"]), (&"1".into(), &"2".into()));
+    let area = c[0]["parts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "stiff_area")
+        .unwrap();
+    assert_eq!(area["threshold"], 0.5);
+    assert_eq!(area["comparison"], "<");
+    assert_eq!(area["holds"], area["value"].as_f64().unwrap() < 0.5);
+    let o = cedem(&["claims", "--frame", "99", long.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("frame 99"));
+    let o = cedem(&["claims", "--frame", "0", long.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("| 1 | 50/50 mixture"));
     let _ = std::fs::remove_dir_all(&base);
 }

@@ -1,5 +1,5 @@
 //! The Python package (`python/`) end to end: runs its pytest suite, which
-//! includes the smoke tests of `examples/`, with the interpreter named by
+//! includes the smoke tests of `examples/` and `studies/`, with the interpreter named by
 //! `CEDEM_PYTHON` (default `python3`). The package must be installed there
 //! (`pip install ./python`); the binary of this build is passed as
 //! `CEDEM_BIN` so that a test compares the package's bits with `cedem run`.
@@ -10,7 +10,7 @@
 use std::io::Write as _;
 use std::process::Command;
 
-const INSTALL: &str = "python3 -m venv .venv && .venv/bin/pip install ./python pytest numpy matplotlib pandas 'dask[distributed]', \
+const INSTALL: &str = "python3 -m venv .venv && .venv/bin/pip install ./python pytest numpy matplotlib pandas gsd 'dask[distributed]', \
      then CEDEM_PYTHON=.venv/bin/python";
 
 #[test]

@@ -6,7 +6,7 @@ repulsion, adhesion and inter-membrane friction. This package drives the Rust
 engine of the ``cedem`` crate: the same scenarios, the same overrides, the same
 bits as the ``cedem`` command line.
 
-Units are the model's (MODEL.md): lengths in units where the division area
+Units are the model's (docs/model.md): lengths in units where the division area
 ``A_div = 1``, time in units set by the drag ``γ = 1`` and the bead mass, forces
 in the matching unit.
 

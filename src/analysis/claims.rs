@@ -9,7 +9,9 @@
 use super::contacts::ContactGraph;
 use super::dist::{self, Bins, Histogram};
 use super::maps;
-use super::shapes::{ClusterShape, FilamentShape, PERPENDICULAR_DEGREES};
+use super::parts::{self, Parts};
+pub use super::parts::{Claim, Op, Part, Threshold, num};
+pub use super::shape_claims::{claim7a, claim7b, claim7c, claim7d};
 use crate::measure::Frame;
 use crate::model::Model;
 use serde::Serialize;
@@ -71,107 +73,35 @@ impl<'a> Measured<'a> {
     }
 }
 
-/// One claim, measured.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Claim {
-    /// Number (and letter) of the claim.
-    pub id: String,
-    /// The paper's statement.
-    pub statement: String,
-    /// The criterion used, in words.
-    pub criterion: String,
-    /// What was measured, each part marked ✓ / ✗ / ?.
-    pub measured: String,
-    /// The run(s), seed(s) and frame time(s).
-    pub runs: String,
-    /// Whether it holds (`None`: cannot tell).
-    pub holds: Option<bool>,
-}
-
-/// Parts of a criterion: text and verdict (`None`: cannot tell), and
-/// informative notes that take no part in the verdict.
-#[derive(Default)]
-struct Parts(Vec<(String, Option<Option<bool>>)>);
-
-impl Parts {
-    fn add(&mut self, text: String, ok: Option<bool>) {
-        self.0.push((text, Some(ok)));
-    }
-    /// A note, reported but not judged.
-    fn info(&mut self, text: String) {
-        self.0.push((text, None));
-    }
-    /// A comparison `a op b` that is undefined when either is NaN.
-    fn cmp(&mut self, text: String, a: f64, b: f64, ok: fn(f64, f64) -> bool) {
-        let v = if a.is_nan() || b.is_nan() {
-            None
-        } else {
-            Some(ok(a, b))
-        };
-        self.add(text, v);
-    }
-    fn verdict(&self) -> Option<bool> {
-        let judged = self.0.iter().filter_map(|(_, v)| *v);
-        if judged.clone().any(|v| v == Some(false)) {
-            Some(false)
-        } else if judged.clone().any(|v| v.is_none()) {
-            None
-        } else {
-            Some(true)
-        }
-    }
-    fn text(&self) -> String {
-        self.0
-            .iter()
-            .map(|(t, v)| {
-                let m = match v {
-                    Some(Some(true)) => " ✓",
-                    Some(Some(false)) => " ✗",
-                    Some(None) => " ?",
-                    None => "",
-                };
-                format!("{t}{m}")
-            })
-            .collect::<Vec<_>>()
-            .join("; ")
-    }
-}
-
-/// A number with three significant digits (or `n/a` for NaN).
-pub fn num(x: f64) -> String {
-    if x.is_nan() {
-        return "n/a".into();
-    }
-    if x == 0.0 {
-        return "0".into();
-    }
-    let a = x.abs();
-    if !(1e-3..1e5).contains(&a) {
-        return format!("{x:.2e}");
-    }
-    let digits = (2 - a.log10().floor() as i32).max(0) as usize;
-    format!("{x:.digits$}")
-}
-
-fn claim(id: &str, statement: &str, criterion: &str, parts: &Parts, runs: String) -> Claim {
-    Claim {
-        id: id.into(),
-        statement: statement.into(),
-        criterion: criterion.into(),
-        measured: parts.text(),
-        runs,
-        holds: parts.verdict(),
-    }
+fn claim(id: &str, statement: &str, criterion: &str, p: Parts, runs: String) -> Claim {
+    let mut c = parts::build(id, statement, criterion, p, runs);
+    c.not_reproduced = not_reproduced(id).map(String::from);
+    c
 }
 
 fn missing(id: &str, statement: &str, criterion: &str, what: &str, runs: String) -> Claim {
-    Claim {
-        id: id.into(),
-        statement: statement.into(),
-        criterion: criterion.into(),
-        measured: format!("cannot measure: {what}"),
-        runs,
-        holds: None,
+    let mut p = Parts::default();
+    p.undecided("measurable", format!("cannot measure: {what}"));
+    let mut c = claim(id, statement, criterion, p, runs);
+    c.measured = format!("cannot measure: {what}");
+    c
+}
+
+/// Why this model does not give claims 2, 4 and 6 (6a, 6b, and `cedem
+/// compare`'s 6), as the growth study measured it over seeds
+/// (docs/growth-study.md, "What fails, and why"); `None` for the others.
+pub fn not_reproduced(id: &str) -> Option<&'static str> {
+    match id {
+        "2" => Some(
+            "across an interface the load per unit length is about equal on both sides, and a stiff cell squeezed into a vein has less interface than a soft one, so less total force",
+        ),
+        "4" => Some(
+            "the two peaks need two rest lengths: at the rest length that makes the veins the fullest bin sits at the daughter size; at the default rest length no ring collapses",
+        ),
+        "6" | "6a" | "6b" => Some(
+            "its two parts trade off as the tissue jams: at μ = 20 either fewer cells carry high forces or the largest force is larger, not both",
+        ),
+        _ => None,
     }
 }
 
@@ -182,13 +112,23 @@ pub const LOW_CIRCULARITY: f64 = 0.7;
 /// At least this fraction of stiff cells in stiff–stiff clusters of three or
 /// more cells is "connected".
 pub const CONNECTED_FRACTION: f64 = 0.5;
+/// Fewest cells of a stiff–stiff contact cluster that counts as connected.
+pub const CLUSTER_CELLS: usize = 3;
+
+/// Veins as Fig. 9 and `studies/phase_table.py` count them: claim 1's two
+/// shape parts, a mean stiff area below [`WELL_BELOW_ADIV`]`·A_div` and a
+/// mean stiff circularity below [`LOW_CIRCULARITY`] (`area` in units of
+/// `A_div`); the run must also be clean, which the caller checks.
+pub fn veins(area: f64, circularity: f64) -> bool {
+    area < WELL_BELOW_ADIV && circularity < LOW_CIRCULARITY
+}
 
 /// Claim 1: at confluence soft cells outnumber and out-cover stiff cells;
 /// stiff cells are compressed into thin, connected, vein-like structures.
 pub fn claim1(m: Measured) -> Claim {
     let statement = "50/50 mixture at confluence: soft cells outnumber and out-cover stiff cells; stiff cells are compressed into thin, connected, vein-like structures";
     let criterion = format!(
-        "N_soft > N_stiff; Σ A_soft > Σ A_stiff; mean stiff area < {WELL_BELOW_ADIV}·A_div; mean stiff circularity 4πA/L² < {LOW_CIRCULARITY}; ≥ {}% of stiff cells in stiff–stiff contact clusters of ≥ 3 cells",
+        "N_soft > N_stiff; Σ A_soft > Σ A_stiff; mean stiff area < {WELL_BELOW_ADIV}·A_div; mean stiff circularity 4πA/L² < {LOW_CIRCULARITY}; ≥ {}% of stiff cells in stiff–stiff contact clusters of ≥ {CLUSTER_CELLS} cells",
         CONNECTED_FRACTION * 100.0
     );
     let (Some(st), Some(so)) = (m.type_id("stiff"), m.type_id("soft")) else {
@@ -207,48 +147,71 @@ pub fn claim1(m: Measured) -> Claim {
     let g = ContactGraph::of(m.frame);
     let cells = &m.frame.cells;
     let comps = g.components(|k| cells[k].type_id == st);
-    let in_big: usize = comps.iter().filter(|c| c.len() >= 3).map(|c| c.len()).sum();
+    let in_big: usize = comps
+        .iter()
+        .filter(|c| c.len() >= CLUSTER_CELLS)
+        .map(|c| c.len())
+        .sum();
     let frac = if a_st.is_empty() {
         f64::NAN
     } else {
         in_big as f64 / a_st.len() as f64
     };
     let mut p = Parts::default();
-    p.add(
+    let (n_so, n_st) = (a_so.len() as f64, a_st.len() as f64);
+    p.cmp(
+        "count",
         format!("N_soft {} vs N_stiff {}", a_so.len(), a_st.len()),
-        Some(a_so.len() > a_st.len()),
+        &[("soft", n_so), ("stiff", n_st)],
+        n_so,
+        Op::Above,
+        Threshold::Value(n_st),
     );
     let (s_so, s_st) = (a_so.iter().sum::<f64>(), a_st.iter().sum::<f64>());
-    p.add(
+    p.cmp(
+        "cover",
         format!("ΣA_soft {} vs ΣA_stiff {}", num(s_so), num(s_st)),
-        Some(s_so > s_st),
+        &[("soft", s_so), ("stiff", s_st)],
+        s_so,
+        Op::Above,
+        Threshold::Value(s_st),
     );
     let ma = dist::mean(&a_st);
     p.cmp(
+        "stiff_area",
         format!("mean stiff A {} = {}·A_div", num(ma), num(ma / a_div)),
+        &[("mean_area", ma), ("a_div", a_div)],
         ma / a_div,
-        WELL_BELOW_ADIV,
-        |a, b| a < b,
+        Op::Below,
+        Threshold::Value(WELL_BELOW_ADIV),
     );
     let mc = dist::mean(&circ);
     p.cmp(
+        "stiff_circularity",
         format!("mean stiff circularity {}", num(mc)),
+        &[("mean_circularity", mc)],
         mc,
-        LOW_CIRCULARITY,
-        |a, b| a < b,
+        Op::Below,
+        Threshold::Value(LOW_CIRCULARITY),
     );
+    let largest = comps.iter().map(|c| c.len()).max().unwrap_or(0);
     p.cmp(
+        "connected",
         format!(
-            "{}% of stiff cells in stiff clusters ≥ 3 (largest {})",
+            "{}% of stiff cells in stiff clusters ≥ {CLUSTER_CELLS} (largest {largest})",
             num(100.0 * frac),
-            comps.iter().map(|c| c.len()).max().unwrap_or(0)
         ),
+        &[("fraction", frac), ("largest_cluster", largest as f64)],
         frac,
-        CONNECTED_FRACTION,
-        |a, b| a >= b,
+        Op::AtLeast,
+        Threshold::Value(CONNECTED_FRACTION),
     );
-    claim("1", statement, &criterion, &p, m.tag())
+    claim("1", statement, &criterion, p, m.tag())
 }
+
+/// The share of the cells with the highest contact force that claim 2's
+/// note counts (the top tenth).
+pub const TOP_FORCE_QUANTILE: f64 = 0.9;
 
 /// Claim 2: contact-force peaks sit on stiff cells.
 pub fn claim2(m: Measured) -> Claim {
@@ -266,7 +229,7 @@ pub fn claim2(m: Measured) -> Claim {
     let f_st = dist::mean(&m.values(Some(st), |c| c.contact_force));
     let f_so = dist::mean(&m.values(Some(so), |c| c.contact_force));
     let all = m.values(None, |c| c.contact_force);
-    let q90 = dist::quantile(&all, 0.9);
+    let q90 = dist::quantile(&all, TOP_FORCE_QUANTILE);
     let top: Vec<_> = m
         .frame
         .cells
@@ -276,29 +239,56 @@ pub fn claim2(m: Measured) -> Claim {
     let top_st = top.iter().filter(|c| c.type_id == st).count();
     let mut p = Parts::default();
     p.cmp(
+        "force",
         format!("mean F_c stiff {} vs soft {}", num(f_st), num(f_so)),
+        &[("stiff", f_st), ("soft", f_so)],
         f_st,
-        f_so,
-        |a, b| a > b,
+        Op::Above,
+        Threshold::Value(f_so),
     );
-    p.info(format!(
-        "(note: of the {} cells with the top-10% F_c, {top_st} are stiff)",
-        top.len()
-    ));
+    p.note(
+        "top_force",
+        format!(
+            "(note: of the {} cells with the top-10% F_c, {top_st} are stiff)",
+            top.len()
+        ),
+        &[("cells", top.len() as f64), ("stiff", top_st as f64)],
+    );
     let on_map = force_map_at_centroids(m);
-    p.info(format!(
-        "(note: Fig. 3c's smoothed force map at the stiff centroids {} vs the soft {})",
-        num(on_map[st as usize]),
-        num(on_map[so as usize])
-    ));
+    let (map_st, map_so) = (on_map[st as usize], on_map[so as usize]);
+    p.note(
+        "force_map",
+        format!(
+            "(note: Fig. 3c's smoothed force map at the stiff centroids {} vs the soft {})",
+            num(map_st),
+            num(map_so)
+        ),
+        &[("stiff", map_st), ("soft", map_so)],
+    );
     let loads = super::interfaces::by_type_pair(m.frame);
     if !loads.is_empty() {
-        p.info(format!(
-            "(note: interface loads, on←from: {})",
-            describe_loads(&loads, m.model)
-        ));
+        let name = |t: u16| m.model.types[t as usize].name.as_str();
+        let numbers: Vec<(String, f64)> = loads
+            .iter()
+            .flat_map(|r| {
+                let pair = format!("{}_from_{}", name(r.on), name(r.from));
+                [
+                    (format!("{pair}_per_length"), r.per_length()),
+                    (format!("{pair}_length_per_cell"), r.length_per_cell()),
+                ]
+            })
+            .collect();
+        let numbers: Vec<(&str, f64)> = numbers.iter().map(|(k, v)| (k.as_str(), *v)).collect();
+        p.note(
+            "interface_loads",
+            format!(
+                "(note: interface loads, on←from: {})",
+                describe_loads(&loads, m.model)
+            ),
+            &numbers,
+        );
     }
-    claim("2", statement, criterion, &p, m.tag())
+    claim("2", statement, criterion, p, m.tag())
 }
 
 /// Fig. 3c's contact-force map of the frame (bins of
@@ -360,16 +350,27 @@ pub fn claim3(mu0: Measured, mu20: Measured) -> Claim {
     let (n0, n20) = (mu0.frame.cells.len(), mu20.frame.cells.len());
     let (p0, p20) = (1.0 - mu0.frame.coverage, 1.0 - mu20.frame.coverage);
     let mut p = Parts::default();
-    p.add(format!("N {n20} (μ=20) vs {n0} (μ=0)"), Some(n20 < n0));
-    p.add(
+    p.cmp(
+        "count",
+        format!("N {n20} (μ=20) vs {n0} (μ=0)"),
+        &[("mu0", n0 as f64), ("mu20", n20 as f64)],
+        n20 as f64,
+        Op::Below,
+        Threshold::Value(n0 as f64),
+    );
+    p.cmp(
+        "porosity",
         format!("porosity {} (μ=20) vs {} (μ=0)", num(p20), num(p0)),
-        Some(p20 > p0),
+        &[("mu0", p0), ("mu20", p20)],
+        p20,
+        Op::Above,
+        Threshold::Value(p0),
     );
     claim(
         "3",
         statement,
         criterion,
-        &p,
+        p,
         format!("{}; {}", mu0.tag(), mu20.tag()),
     )
 }
@@ -378,14 +379,20 @@ pub fn claim3(mu0: Measured, mu20: Measured) -> Claim {
 pub const AREA_BIN: f64 = 0.05;
 /// Areas below this fraction of `A_div` count as collapsed (claim 4).
 pub const COLLAPSED: f64 = 0.4;
+/// "Just below `A_div`": the range of the fullest area bin's centre, in
+/// units of `A_div` (claim 4).
+pub const MAIN_PEAK: [f64; 2] = [0.7, 1.0];
+/// Fewest cells in the bin of a second peak (claim 4).
+pub const SECOND_PEAK_CELLS: usize = 2;
 
 /// A second peak below `COLLAPSED·A_div`: a bin that is a local maximum with
-/// at least two cells, and a lower bin between it and the main mode.
+/// at least [`SECOND_PEAK_CELLS`] cells, and a lower bin between it and the
+/// main mode.
 fn second_peak(h: &Histogram, a_div: f64) -> Option<f64> {
     let mode = h.mode()?;
     let c = &h.counts;
     for k in 0..mode {
-        if h.bins.centre(k) >= COLLAPSED * a_div || c[k] < 2 {
+        if h.bins.centre(k) >= COLLAPSED * a_div || (c[k] as usize) < SECOND_PEAK_CELLS {
             continue;
         }
         let left = if k == 0 { 0 } else { c[k - 1] };
@@ -409,22 +416,30 @@ pub fn area_histogram(m: Measured) -> Histogram {
 pub fn claim4(mu0: Measured, mu20: Measured) -> Claim {
     let statement = "The area distribution peaks just below A_div; at μ = 0 a second peak at small areas (collapsed cells, A ≈ 0.2) that μ = 20 lacks or shows weaker";
     let criterion = format!(
-        "areas of all cells in bins of {AREA_BIN}·A_div: the fullest bin's centre in [0.7, 1.0]·A_div at both μ; at μ=0 a local maximum (≥ 2 cells) below {COLLAPSED}·A_div with a lower bin between it and the main peak; at μ=20 no such peak, or a smaller fraction of cells below {COLLAPSED}·A_div than at μ=0"
+        "areas of all cells in bins of {AREA_BIN}·A_div: the fullest bin's centre in [{}, {}]·A_div at both μ; at μ=0 a local maximum (≥ {SECOND_PEAK_CELLS} cells) below {COLLAPSED}·A_div with a lower bin between it and the main peak; at μ=20 no such peak, or a smaller fraction of cells below {COLLAPSED}·A_div than at μ=0",
+        MAIN_PEAK[0], MAIN_PEAK[1]
     );
     let a_div = mu0.a_div();
     let h0 = area_histogram(mu0);
     let h20 = area_histogram(mu20);
     let mut p = Parts::default();
-    for (name, h) in [("μ=0", &h0), ("μ=20", &h20)] {
+    for (name, key, h) in [
+        ("μ=0", "main_peak_mu0", &h0),
+        ("μ=20", "main_peak_mu20", &h20),
+    ] {
         match h.mode() {
             Some(k) => {
                 let c = h.bins.centre(k) / a_div;
-                p.add(
+                p.cmp(
+                    key,
                     format!("{name} main peak at {}·A_div", num(c)),
-                    Some((0.7..=1.0).contains(&c)),
+                    &[("centre", c)],
+                    c,
+                    Op::Within,
+                    Threshold::Range(MAIN_PEAK),
                 );
             }
-            None => p.add(format!("{name}: no cells"), None),
+            None => p.undecided(key, format!("{name}: no cells")),
         }
     }
     let frac = |m: Measured| {
@@ -438,15 +453,23 @@ pub fn claim4(mu0: Measured, mu20: Measured) -> Claim {
     let (f0, f20) = (frac(mu0), frac(mu20));
     let s0 = second_peak(&h0, a_div);
     let s20 = second_peak(&h20, a_div);
-    p.add(
+    let s0v = s0.map_or(f64::NAN, |x| x / a_div);
+    p.cmp(
+        "second_peak_mu0",
         match s0 {
             Some(x) => format!("μ=0 second peak at A = {}", num(x)),
             None => "μ=0 no second peak".into(),
         },
-        Some(s0.is_some()),
+        &[("centre", s0v)],
+        s0v,
+        Op::Found,
+        Threshold::None,
     );
-    let weaker = s20.is_none() || f20 < f0;
-    p.add(
+    // At μ = 20: no second peak at all, or fewer collapsed cells than at
+    // μ = 0.
+    let s20v = s20.map_or(f64::NAN, |x| x / a_div);
+    p.cmp(
+        "weaker_mu20",
         format!(
             "μ=20 {}; collapsed fraction {}% (μ=20) vs {}% (μ=0)",
             match s20 {
@@ -456,13 +479,25 @@ pub fn claim4(mu0: Measured, mu20: Measured) -> Claim {
             num(100.0 * f20),
             num(100.0 * f0)
         ),
-        Some(weaker),
+        &[
+            ("second_peak_mu20", s20v),
+            ("collapsed_fraction_mu0", f0),
+            ("collapsed_fraction_mu20", f20),
+        ],
+        f20,
+        Op::Below,
+        Threshold::Value(f0),
     );
+    if s20.is_none() {
+        // No peak to be weaker than μ = 0's: the part holds whatever the
+        // fractions.
+        p.0.last_mut().expect("pushed above").holds = Some(true);
+    }
     claim(
         "4",
         statement,
         &criterion,
-        &p,
+        p,
         format!("{}; {}", mu0.tag(), mu20.tag()),
     )
 }
@@ -526,40 +561,57 @@ pub fn claim5(mu0: Measured, g0: SoftGrowth, mu20: Measured, g20: SoftGrowth) ->
             g.at as f64 / g.initial as f64
         }
     };
+    let t = g0.time.min(g20.time);
     p.cmp(
+        "growth",
         format!(
             "soft growth ×{} (μ=0) vs ×{} (μ=20) at t = {}",
             num(r(g0)),
             num(r(g20)),
-            num(g0.time.min(g20.time))
+            num(t)
         ),
+        &[("mu0", r(g0)), ("mu20", r(g20)), ("time", t)],
         r(g0),
-        r(g20),
-        |a, b| a > b,
+        Op::Above,
+        Threshold::Value(r(g20)),
     );
-    for (name, m) in [("μ=0", mu0), ("μ=20", mu20)] {
+    for (name, mu, m) in [("μ=0", "mu0", mu0), ("μ=20", "mu20", mu20)] {
         let g = ContactGraph::of(m.frame);
         let (on, off, n_on, n_off) = boundary_means(m, &g, st, so, |c| c.area);
         p.cmp(
+            &format!("stiff_area_{mu}"),
             format!(
                 "{name} stiff A at boundary {} (n={n_on}) vs away {} (n={n_off})",
                 num(on),
                 num(off)
             ),
+            &[
+                ("boundary", on),
+                ("away", off),
+                ("boundary_cells", n_on as f64),
+                ("away_cells", n_off as f64),
+            ],
             on,
-            off,
-            |a, b| a < b,
+            Op::Below,
+            Threshold::Value(off),
         );
         let (on, off, n_on, n_off) = boundary_means(m, &g, so, st, |c| c.area);
         p.cmp(
+            &format!("soft_area_{mu}"),
             format!(
                 "{name} soft A at boundary {} (n={n_on}) vs inside {} (n={n_off})",
                 num(on),
                 num(off)
             ),
+            &[
+                ("boundary", on),
+                ("inside", off),
+                ("boundary_cells", n_on as f64),
+                ("inside_cells", n_off as f64),
+            ],
             on,
-            off,
-            |a, b| a > b,
+            Op::Above,
+            Threshold::Value(off),
         );
         let cells = &m.frame.cells;
         let (mut on, mut off) = (Vec::new(), Vec::new());
@@ -573,13 +625,15 @@ pub fn claim5(mu0: Measured, g0: SoftGrowth, mu20: Measured, g20: SoftGrowth) ->
         }
         let (a, b) = (dist::mean(&on), dist::mean(&off));
         p.cmp(
+            &format!("force_{mu}"),
             format!("{name} F_c at boundary {} vs elsewhere {}", num(a), num(b)),
+            &[("boundary", a), ("elsewhere", b)],
             a,
-            b,
-            |a, b| a > b,
+            Op::Above,
+            Threshold::Value(b),
         );
     }
-    claim("5", statement, criterion, &p, tags)
+    claim("5", statement, criterion, p, tags)
 }
 
 /// Bins of the force histograms (claim 6, Figs. 5b, 7).
@@ -588,6 +642,9 @@ pub const FORCE_BINS: usize = 25;
 pub const MIN_R2: f64 = 0.9;
 /// Fewest fitted bins that count as a tail.
 pub const MIN_TAIL_BINS: usize = 5;
+/// The quantile of μ = 0's forces above which a cell carries a "high"
+/// force (claim 6).
+pub const HIGH_FORCE_QUANTILE: f64 = 0.9;
 
 /// The force histogram of a frame: `FORCE_BINS` bins from 0 to `max`.
 pub fn force_histogram(m: Measured, max: f64) -> Histogram {
@@ -611,28 +668,59 @@ pub fn claim6(id: &str, what: &str, mu0: Measured, mu20: Measured) -> Claim {
         "Force distributions have an exponential tail, at both μ; at μ = 20 fewer cells carry high forces, but the highest forces are larger ({what})"
     );
     let criterion = format!(
-        "all cells' F_c in {FORCE_BINS} bins from 0 to the largest F_c of both runs; exponential fit of the log-counts from the mode on: R² ≥ {MIN_R2} over ≥ {MIN_TAIL_BINS} bins at both μ; fraction of cells with F_c above the 90th percentile of μ=0 smaller at μ=20; max F_c (μ=20) > max F_c (μ=0)"
+        "all cells' F_c in {FORCE_BINS} bins from 0 to the largest F_c of both runs; exponential fit of the log-counts from the mode on: R² ≥ {MIN_R2} over ≥ {MIN_TAIL_BINS} bins at both μ, decaying; fraction of cells with F_c above the {}th percentile of μ=0 smaller at μ=20; max F_c (μ=20) > max F_c (μ=0)",
+        100.0 * HIGH_FORCE_QUANTILE
     );
     let f0 = mu0.values(None, |c| c.contact_force);
     let f20 = mu20.values(None, |c| c.contact_force);
     let max = dist::max(&f0).max(dist::max(&f20));
     let mut p = Parts::default();
-    for (name, m) in [("μ=0", mu0), ("μ=20", mu20)] {
+    for (name, mu, m) in [("μ=0", "mu0", mu0), ("μ=20", "mu20", mu20)] {
         match dist::exp_tail_fit(&force_histogram(m, max)) {
-            Some(fit) => p.add(
-                format!(
-                    "{name} fit λ = {} (1/λ = {}), R² = {} over {} bins",
-                    num(fit.decay),
-                    num(1.0 / fit.decay),
-                    num(fit.r2),
-                    fit.bins
-                ),
-                Some(fit.r2 >= MIN_R2 && fit.bins >= MIN_TAIL_BINS && fit.decay > 0.0),
+            Some(fit) => {
+                let numbers = [
+                    ("decay", fit.decay),
+                    ("r2", fit.r2),
+                    ("bins", fit.bins as f64),
+                ];
+                p.cmp(
+                    &format!("tail_r2_{mu}"),
+                    format!(
+                        "{name} fit λ = {} (1/λ = {}), R² = {} over {} bins",
+                        num(fit.decay),
+                        num(1.0 / fit.decay),
+                        num(fit.r2),
+                        fit.bins
+                    ),
+                    &numbers,
+                    fit.r2,
+                    Op::AtLeast,
+                    Threshold::Value(MIN_R2),
+                );
+                p.cmp(
+                    &format!("tail_bins_{mu}"),
+                    format!("{name} {} bins fitted", fit.bins),
+                    &numbers,
+                    fit.bins as f64,
+                    Op::AtLeast,
+                    Threshold::Value(MIN_TAIL_BINS as f64),
+                );
+                p.cmp(
+                    &format!("tail_decays_{mu}"),
+                    format!("{name} λ = {} > 0", num(fit.decay)),
+                    &numbers,
+                    fit.decay,
+                    Op::Above,
+                    Threshold::Value(0.0),
+                );
+            }
+            None => p.missing(
+                &format!("tail_r2_{mu}"),
+                format!("{name}: too few bins to fit"),
             ),
-            None => p.add(format!("{name}: too few bins to fit"), Some(false)),
         }
     }
-    let q = dist::quantile(&f0, 0.9);
+    let q = dist::quantile(&f0, HIGH_FORCE_QUANTILE);
     let frac = |f: &[f64]| {
         if f.is_empty() {
             f64::NAN
@@ -641,177 +729,76 @@ pub fn claim6(id: &str, what: &str, mu0: Measured, mu20: Measured) -> Claim {
         }
     };
     let (h0, h20) = (frac(&f0), frac(&f20));
+    let n_high = f20.iter().filter(|&&x| x > q).count();
     p.cmp(
+        "high_force",
         format!(
-            "cells with F_c > {}: {}% (μ=20, {} cells) vs {}% (μ=0)",
+            "cells with F_c > {}: {}% (μ=20, {n_high} cells) vs {}% (μ=0)",
             num(q),
             num(100.0 * h20),
-            f20.iter().filter(|&&x| x > q).count(),
             num(100.0 * h0)
         ),
+        &[
+            ("force", q),
+            ("fraction_mu0", h0),
+            ("fraction_mu20", h20),
+            ("cells_mu20", n_high as f64),
+        ],
         h20,
-        h0,
-        |a, b| a < b,
+        Op::Below,
+        Threshold::Value(h0),
     );
     let (m0, m20) = (dist::max(&f0), dist::max(&f20));
     p.cmp(
+        "max_force",
         format!("max F_c {} (μ=20) vs {} (μ=0)", num(m20), num(m0)),
+        &[("mu0", m0), ("mu20", m20)],
         m20,
-        m0,
-        |a, b| a > b,
+        Op::Above,
+        Threshold::Value(m0),
     );
     claim(
         id,
         &statement,
         &criterion,
-        &p,
+        p,
         format!("{}; {}", mu0.tag(), mu20.tag()),
     )
 }
 
-/// Fewest cells a filament must have to judge its shape.
-pub const MIN_FILAMENT: usize = 6;
+/// A claim's verdict in words: `yes`, `**no**`, `cannot tell`.
+pub fn verdict(holds: Option<bool>) -> &'static str {
+    match holds {
+        Some(true) => "yes",
+        Some(false) => "**no**",
+        None => "cannot tell",
+    }
+}
 
-fn filament_parts(p: &mut Parts, s: Option<&FilamentShape>) -> Option<FilamentShape> {
-    match s {
-        Some(s) => {
-            p.add(
-                format!(
-                    "{} cells, R/L = {}, turning {}°/cell (first half {}°, second half {}°, slope {}°/cell²)",
-                    s.cells,
-                    num(s.straightness),
-                    num(s.mean_turning),
-                    num(s.turning_first_half),
-                    num(s.turning_second_half),
-                    num(s.turning_slope)
-                ),
-                Some(s.cells >= MIN_FILAMENT),
-            );
-            Some(s.clone())
+/// The claims this model does not reproduce over seeds, each with its
+/// verdict on these runs and the reason ([`not_reproduced`]), as a Markdown
+/// section (empty when none of `claims` is one of them).
+pub fn settled(claims: &[Claim]) -> String {
+    let mut s = String::new();
+    for c in claims {
+        if let Some(why) = &c.not_reproduced {
+            if s.is_empty() {
+                s.push_str("\n### Claims this model does not reproduce\n\n");
+                s.push_str("Settled over seeds (README.md's claims table, `studies/claims_table.py`): whatever a single run gives, these do not come out of the model.\n\n");
+            }
+            s.push_str(&format!(
+                "- **{}**: {}; on these runs: {}.\n",
+                c.id,
+                why,
+                match c.holds {
+                    Some(true) => "holds",
+                    Some(false) => "does not hold",
+                    None => "cannot tell",
+                }
+            ));
         }
-        None => {
-            p.add("fewer than 3 cells".into(), Some(false));
-            None
-        }
     }
-}
-
-/// Claim 7a: parallel division lines give a straight filament.
-pub fn claim7a(s: Option<&FilamentShape>, runs: String) -> Claim {
-    let criterion = format!(
-        "chain of centroids by generation: ≥ {MIN_FILAMENT} cells, straightness R/L ≥ 0.9 and |mean turning| ≤ 2°/cell"
-    );
-    let mut p = Parts::default();
-    if let Some(s) = filament_parts(&mut p, s) {
-        p.add("R/L ≥ 0.9".into(), Some(s.straightness >= 0.9));
-        p.add("|turning| ≤ 2°".into(), Some(s.mean_turning.abs() <= 2.0));
-    }
-    claim(
-        "7a",
-        "Fig. 2a: parallel division lines give a straight filament",
-        &criterion,
-        &p,
-        runs,
-    )
-}
-
-/// Claim 7b: a line turning at an increasing rate gives a filament curling
-/// ever tighter.
-pub fn claim7b(s: Option<&FilamentShape>, runs: String) -> Claim {
-    let criterion = format!(
-        "≥ {MIN_FILAMENT} cells; mean turning of the first half of the chain > 0 (left) and that of the second half ≥ 1.5 × the first"
-    );
-    let mut p = Parts::default();
-    if let Some(s) = filament_parts(&mut p, s) {
-        p.add("first half > 0".into(), Some(s.turning_first_half > 0.0));
-        p.add(
-            "second ≥ 1.5 × first".into(),
-            Some(s.turning_second_half >= 1.5 * s.turning_first_half),
-        );
-    }
-    claim(
-        "7b",
-        "Fig. 2b: a division line turning at an increasing rate gives a filament curling ever tighter",
-        &criterion,
-        &p,
-        runs,
-    )
-}
-
-/// Fewest mother–daughter division pairs needed to judge claim 7c.
-pub const MIN_DIVISION_PAIRS: usize = 4;
-
-/// Claim 7c: perpendicular alternation gives clusters.
-pub fn claim7c(s: &ClusterShape, runs: String) -> Claim {
-    let criterion = format!(
-        "≥ {MIN_DIVISION_PAIRS} divisions whose mother's division was seen; ≥ 75% of them with the angle between the two division normals (daughter-centroid separations just after division) ≥ {PERPENDICULAR_DEGREES}° (random lines: 22%); every lineage one connected cluster"
-    );
-    let mut p = Parts::default();
-    let n = s.division_angles.len();
-    let frac = if n > 0 {
-        s.perpendicular as f64 / n as f64
-    } else {
-        f64::NAN
-    };
-    p.add(
-        format!("{n} mother–daughter division pairs"),
-        Some(n >= MIN_DIVISION_PAIRS),
-    );
-    p.cmp(
-        format!(
-            "{}% perpendicular (mean angle {}°)",
-            num(100.0 * frac),
-            num(dist::mean(&s.division_angles))
-        ),
-        frac,
-        0.75,
-        |a, b| a >= b,
-    );
-    p.add(
-        format!(
-            "{} of {} lineages connected, compactness {}, {} components",
-            s.lineages_connected,
-            s.lineages,
-            num(s.compactness),
-            s.components
-        ),
-        Some(s.lineages > 0 && s.lineages_connected == s.lineages),
-    );
-    claim(
-        "7c",
-        "Fig. 2c: perpendicular alternation of division lines gives small clusters",
-        &criterion,
-        &p,
-        runs,
-    )
-}
-
-/// Claim 7d: a line turning at a constant rate gives a filament turning at a
-/// constant rate.
-pub fn claim7d(s: Option<&FilamentShape>, runs: String) -> Claim {
-    let criterion = format!(
-        "≥ {MIN_FILAMENT} cells; mean turning ≥ 2°/cell (left); both halves' mean turning > 0 and their ratio in [2/3, 3/2]"
-    );
-    let mut p = Parts::default();
-    if let Some(s) = filament_parts(&mut p, s) {
-        p.add("turning ≥ 2°".into(), Some(s.mean_turning >= 2.0));
-        let r = s.turning_second_half / s.turning_first_half;
-        p.add(
-            format!("halves ratio {}", num(r)),
-            Some(
-                s.turning_first_half > 0.0
-                    && s.turning_second_half > 0.0
-                    && (2.0 / 3.0..=1.5).contains(&r),
-            ),
-        );
-    }
-    claim(
-        "7d",
-        "Fig. 2d: a division line turning at a constant rate gives a filament turning at a constant rate",
-        &criterion,
-        &p,
-        runs,
-    )
+    s
 }
 
 /// The claims as a Markdown table.
@@ -828,11 +815,7 @@ pub fn table(claims: &[Claim]) -> String {
             esc(&c.criterion),
             esc(&c.measured),
             esc(&c.runs),
-            match c.holds {
-                Some(true) => "yes",
-                Some(false) => "**no**",
-                None => "cannot tell",
-            }
+            verdict(c.holds)
         ));
     }
     s

@@ -19,12 +19,17 @@ struct AtLast {
 
 impl AtLast {
     fn open(dir: &Path) -> Result<Self, String> {
+        Self::at(dir, -1)
+    }
+
+    /// The run at frame `frame` (from 0; negative from the end).
+    fn at(dir: &Path, frame: i64) -> Result<Self, String> {
         let run = RunData::open(dir)?;
-        let n = run.n_frames();
-        if n == 0 {
+        if run.n_frames() == 0 {
             return Err(format!("{}: the run has no frame", dir.display()));
         }
-        let at = analyze::load_frame(&run, n - 1)?;
+        let k = run.frame_index(frame)?;
+        let at = analyze::load_frame(&run, k)?;
         Ok(AtLast {
             name: dir.display().to_string(),
             run,
@@ -47,5 +52,17 @@ pub fn friction_claims(mu0: &Path, mu20: &Path) -> Result<Vec<Claim>, String> {
         claims::claim3(a.measured(), b.measured()),
         claims::claim4(a.measured(), b.measured()),
         claims::claim6("6", "the two runs, last frames", a.measured(), b.measured()),
+    ])
+}
+
+/// Claims 1 and 2, the claims read off one frame of a mixture (veins and
+/// force peaks), on frame `frame` of the run in `dir` (from 0; negative from
+/// the end): `cedem claims`, and how `studies/phase_table.py`
+/// counts veins.
+pub fn frame_claims(dir: &Path, frame: i64) -> Result<Vec<Claim>, String> {
+    let a = AtLast::at(dir, frame)?;
+    Ok(vec![
+        claims::claim1(a.measured()),
+        claims::claim2(a.measured()),
     ])
 }

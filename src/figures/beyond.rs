@@ -5,7 +5,7 @@
 
 use super::{FigureOptions, Loaded, Scale, quick_overrides, run_or_reuse, snap};
 use crate::analysis::analyze;
-use crate::analysis::claims::num;
+use crate::analysis::claims::{self, num};
 use crate::analysis::epithelia::{self, Stems};
 use crate::analysis::read::RunData;
 use crate::analysis::topology::{self, EPITHELIA};
@@ -242,10 +242,10 @@ struct Point {
 }
 
 impl Point {
-    /// Veins by claim 1's shape parts: stiff cells well below `A_div` and
-    /// far from round.
+    /// Veins by claim 1's shape parts ([`claims::veins`]): stiff cells well
+    /// below `A_div` and far from round, in a clean run.
     fn veins(&self, a_div: f64) -> bool {
-        self.clean && self.stiff_area < 0.5 * a_div && self.stiff_circularity < 0.7
+        self.clean && claims::veins(self.stiff_area / a_div, self.stiff_circularity)
     }
 }
 
@@ -298,7 +298,7 @@ pub(super) fn phase_diagram(opts: &FigureOptions) -> Result<(Vec<Figure>, String
                 mu,
                 stiff_area: of(|c| c.area),
                 stiff_circularity: of(|c| c.circularity),
-                clean: integrity.clean,
+                clean: integrity.clean(),
             });
         }
     }
@@ -336,7 +336,7 @@ pub(super) fn phase_diagram(opts: &FigureOptions) -> Result<(Vec<Figure>, String
             title: "Fig. 9a: mean stiff-cell area against K_soft / K_stiff".into(),
             x_label: "K_soft / K_stiff".into(),
             y_label: "mean stiff area / A_div".into(),
-            series: series(|p| p.stiff_area, 0.5 * a_div),
+            series: series(|p| p.stiff_area, claims::WELL_BELOW_ADIV * a_div),
         },
         &out.join("fig9a"),
     )?;
@@ -345,7 +345,7 @@ pub(super) fn phase_diagram(opts: &FigureOptions) -> Result<(Vec<Figure>, String
             title: "Fig. 9b: mean stiff-cell circularity against K_soft / K_stiff".into(),
             x_label: "K_soft / K_stiff".into(),
             y_label: "mean stiff circularity 4πA/L²".into(),
-            series: series(|p| p.stiff_circularity, 0.7),
+            series: series(|p| p.stiff_circularity, claims::LOW_CIRCULARITY),
         },
         &out.join("fig9b"),
     )?;
@@ -392,10 +392,12 @@ pub(super) fn phase_diagram(opts: &FigureOptions) -> Result<(Vec<Figure>, String
         s,
         "`mixture.toml` at {size} (seed {}, `runs/phase/`), K_stiff = {k_stiff} and the soft \
          stiffness set to the ratio times it, at each μ. Veins: the stiff cells' mean area \
-         below 0.5·A_div and their mean circularity below 0.7 at the last frame (claim 1's shape \
+         below {}·A_div and their mean circularity below {} at the last frame (claim 1's shape \
          parts), in a run without crossing membranes or opened bonds. Each cell: mean stiff \
          area / circularity.\n",
-        base.run.seed
+        base.run.seed,
+        claims::WELL_BELOW_ADIV,
+        claims::LOW_CIRCULARITY
     )
     .unwrap();
     write!(s, "| μ \\ K_soft/K_stiff |").unwrap();

@@ -4,7 +4,7 @@
 //! figures.
 
 use super::{FigureOptions, RunRecord, Scale, Written, tissue};
-use crate::analysis::claims::{self, Claim};
+use crate::analysis::claims::{self, Claim, verdict};
 use crate::analysis::read;
 use crate::config::GrowthLawKind;
 use std::fmt::Write as _;
@@ -18,15 +18,6 @@ pub(super) struct Compared {
     pub(super) constant: Vec<Claim>,
     /// Those runs' integrity.
     pub(super) integrity: Vec<tissue::Integrity>,
-}
-
-/// A claim's verdict in a table cell.
-fn verdict(holds: Option<bool>) -> &'static str {
-    match holds {
-        Some(true) => "yes",
-        Some(false) => "**no**",
-        None => "cannot tell",
-    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -90,12 +81,13 @@ pub(super) fn report_md(
             )
             .unwrap();
         }
-        writeln!(
-            s,
-            "\nWhy a claim fails (calibration or model choice) is discussed in `docs/calibration.md` and `docs/model-choices.md`; the criteria are explained in `docs/analysis.md`."
-        )
-        .unwrap();
     }
+    s.push_str(&claims::settled(claims_out));
+    writeln!(
+        s,
+        "\nWhat holds over seeds, and why the others fail, is measured in `docs/growth-study.md`; the criteria are explained in `docs/analysis.md`."
+    )
+    .unwrap();
     writeln!(s, "\n## Integrity of the stiff/soft runs\n").unwrap();
     writeln!(
         s,
@@ -103,7 +95,7 @@ pub(super) fn report_md(
          segments per cell and no bond longer than `2 r_R` at every frame (docs/growth-study.md). \
          `deaths`: cells removed by `[death]` (the paper: parts of the tumour \"driven to \
          self-inflicted cell death\" at higher friction).\n",
-        claims::num(tissue::CROSSINGS_PER_CELL)
+        claims::num(crate::measure::integrity::CROSSINGS_PER_CELL)
     )
     .unwrap();
     s.push_str(&tissue::integrity_table(integrity));

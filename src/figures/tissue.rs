@@ -6,6 +6,7 @@
 
 use super::{FigureOptions, Loaded, RUNS, RunRecord, ensure_run, load_run, soft_growth};
 use crate::analysis::claims::{self, Claim};
+use crate::measure::integrity::Integrity as RunIntegrity;
 use crate::output::tables::write_atomic;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -91,33 +92,21 @@ impl TissueRuns {
 }
 
 /// Whether a run stayed a tissue of whole membranes: the figures a claim
-/// may count only when they are clean ([`Integrity::clean`]).
+/// may count only when they are clean ([`RunIntegrity::clean`], the rule of
+/// [`crate::measure::integrity`]), with the run's deaths.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Integrity {
     /// Run name.
     pub run: String,
-    /// The largest number of crossing membrane segments per cell over the
-    /// run's frames.
-    pub crossings_per_cell: f64,
-    /// The longest bond over the run's frames [length].
-    pub max_bond: f64,
-    /// `2 r_R`: a bond longer than this lets another ring's bead slip
-    /// through [length].
-    pub bond_limit: f64,
-    /// Covered fraction at the last frame.
-    pub coverage: f64,
+    /// Crossings per cell, longest bond, `2 r_R`, coverage, clean.
+    #[serde(flatten)]
+    pub of: RunIntegrity,
     /// Cells removed by death in the run.
     pub deaths: u64,
     /// Those cells by type, `(type name, count)`, from the trajectory's
     /// frames (empty when none died).
     pub deaths_by_type: Vec<(String, u64)>,
-    /// Crossings under [`CROSSINGS_PER_CELL`] per cell and no bond longer
-    /// than `2 r_R` at every frame.
-    pub clean: bool,
 }
-
-/// The most crossing membrane segments per cell a clean run has.
-pub const CROSSINGS_PER_CELL: f64 = 0.05;
 
 impl Integrity {
     /// From a run's `timeseries.csv`, `summary.json` and `scenario.toml`.
@@ -125,38 +114,19 @@ impl Integrity {
         Self::of_dir(&rec.dir, rec.spec.name)
     }
 
+    /// Whether the run is clean.
+    pub fn clean(&self) -> bool {
+        self.of.clean
+    }
+
     /// From the files of the run in `dir`, named `run`.
     pub fn of_dir(dir: &std::path::Path, run: &str) -> Result<Integrity, String> {
         let path = dir.join("timeseries.csv");
         let text = std::fs::read_to_string(&path)
             .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let mut lines = text.lines();
-        let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-        let col = |name: &str| {
-            header
-                .iter()
-                .position(|h| *h == name)
-                .ok_or_else(|| format!("{} has no column `{name}`", path.display()))
-        };
-        let (cells, crossings, bond, coverage) = (
-            col("cells")?,
-            col("crossings")?,
-            col("max_bond")?,
-            col("coverage")?,
-        );
-        let (mut per_cell, mut max_bond, mut last_coverage) = (0.0f64, 0.0f64, f64::NAN);
-        for line in lines.filter(|l| !l.is_empty()) {
-            let v: Vec<f64> = line
-                .split(',')
-                .map(|x| x.parse().unwrap_or(f64::NAN))
-                .collect();
-            let get = |k: usize| v.get(k).copied().unwrap_or(f64::NAN);
-            per_cell = per_cell.max(get(crossings) / get(cells).max(1.0));
-            max_bond = max_bond.max(get(bond));
-            last_coverage = get(coverage);
-        }
         let scenario = crate::analysis::read::load_scenario(&dir.join("scenario.toml"))?;
-        let bond_limit = 2.0 * scenario.contact.repulsion_range;
+        let of = RunIntegrity::of_timeseries(&text, scenario.contact.repulsion_range)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
         let deaths = super::read_summary(dir)
             .and_then(|s| s["deaths"].as_u64())
             .unwrap_or(0);
@@ -174,13 +144,9 @@ impl Integrity {
         };
         Ok(Integrity {
             run: run.to_string(),
-            deaths_by_type,
-            crossings_per_cell: per_cell,
-            max_bond,
-            bond_limit,
-            coverage: last_coverage,
+            of,
             deaths,
-            clean: per_cell < CROSSINGS_PER_CELL && max_bond <= bond_limit,
+            deaths_by_type,
         })
     }
 }
@@ -189,6 +155,8 @@ impl Integrity {
 #[derive(Debug, Serialize)]
 struct ClaimsOnly<'a> {
     version: &'a str,
+    /// The commit of the binary that judged the claims.
+    commit: &'a str,
     /// `--set` overrides of the stiff/soft runs.
     overrides: &'a [String],
     /// The seed of the runs.
@@ -210,16 +178,18 @@ pub fn claims_only(opts: &FigureOptions) -> Result<PathBuf, String> {
     let integrity = runs.integrity()?;
     let doc = ClaimsOnly {
         version: crate::VERSION,
+        commit: crate::GIT_COMMIT,
         overrides: &opts.overrides,
         seed: runs.mix.run.scenario.run.seed,
         claims: &claims,
-        clean: integrity.iter().all(|i| i.clean),
+        clean: integrity.iter().all(|i| i.clean()),
         integrity: &integrity,
     };
     let path = out.join("claims.json");
     let json = serde_json::to_string_pretty(&doc).expect("plain JSON") + "\n";
     write_atomic(&path, json.as_bytes())?;
-    let md = claims::table(&claims) + "\n" + &integrity_table(&integrity);
+    let md =
+        claims::table(&claims) + &claims::settled(&claims) + "\n" + &integrity_table(&integrity);
     write_atomic(&out.join("claims.md"), md.as_bytes())?;
     Ok(path)
 }
@@ -247,12 +217,12 @@ pub(super) fn integrity_table(rows: &[Integrity]) -> String {
         s.push_str(&format!(
             "| `{}` | {} | {} | {} | {} | {} | {} |\n",
             i.run,
-            claims::num(i.crossings_per_cell),
-            claims::num(i.max_bond),
-            claims::num(i.bond_limit),
-            claims::num(i.coverage),
+            claims::num(i.of.crossings_per_cell),
+            claims::num(i.of.max_bond),
+            claims::num(i.of.bond_limit),
+            claims::num(i.of.coverage),
             deaths_text(i),
-            if i.clean { "yes" } else { "**no**" }
+            if i.clean() { "yes" } else { "**no**" }
         ));
     }
     s

@@ -6,6 +6,7 @@
 //!
 //! Runs at output frames only, never in the step loop.
 
+pub mod integrity;
 pub mod sides;
 
 use crate::geometry;
