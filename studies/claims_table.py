@@ -118,7 +118,8 @@ def table(docs, seeds, scale, ran, judged):
                     parts.append("runs not clean")
                 for p in parts:
                     failed.setdefault(p, []).append(s)
-            why = "; ".join(f"`{p}` on seeds {span(v)}" for p, v in failed.items()) or "—"
+            why = "; ".join(f"`{p}` on seed{'s' if len(v) > 1 else ''} {span(v)}"
+                            for p, v in failed.items()) or "—"
         statement = c["statement"].replace("|", "\\|")
         lines.append(f"| {cid} | {statement} | {len(held)} of {n} seeds | {why} |")
     lines += ["", f"Every run clean on {len(clean)} of {n} seeds."]
