@@ -448,6 +448,21 @@ fn main() -> ExitCode {
                 stop,
                 vtk: false,
             };
+            if cedem::lock::holder(&dir).is_none()
+                && let Some(report) = runner::finished(&dir)
+            {
+                let sum = &report.summary;
+                tracing::info!(
+                    "{}: the run is complete ({} at t = {:.4}, step {}, {} cells): nothing to \
+                     resume; no file was changed",
+                    dir.display(),
+                    sum["status"].as_str().unwrap_or(""),
+                    sum["time"].as_f64().unwrap_or(0.0),
+                    sum["steps"],
+                    sum["cells"]["total"],
+                );
+                return exit_status(&report.outcome, &dir);
+            }
             match runner::resume(&opts) {
                 Ok(report) => {
                     let sum = &report.summary;
@@ -479,14 +494,27 @@ fn main() -> ExitCode {
             let opts = cedem::convert::ConvertOptions { vtk, csv };
             match cedem::convert::convert(&dir, &out, opts) {
                 Ok(c) => {
-                    let files: Vec<String> =
-                        c.files.iter().map(|f| f.display().to_string()).collect();
-                    tracing::info!(
-                        "{}: {} frames converted into {}",
-                        dir.display(),
-                        c.frames,
-                        files.join(", ")
-                    );
+                    use cedem::output::vtk;
+                    let n = c.frames;
+                    for f in &c.files {
+                        if f.file_name().is_some_and(|x| x == vtk::PVD_NAME) {
+                            let last = vtk::frame_name(n.saturating_sub(1));
+                            tracing::info!(
+                                "{}: wrote {n} frames as VTK PolyData into {}/ ({} … {last}) \
+                                 and {}, the series ParaView opens (File › Open)",
+                                dir.display(),
+                                f.parent().unwrap_or(&out).display(),
+                                vtk::frame_name(0),
+                                f.display(),
+                            );
+                        } else {
+                            tracing::info!(
+                                "{}: wrote {} (every cell of the {n} frames, a row each)",
+                                dir.display(),
+                                f.display()
+                            );
+                        }
+                    }
                     ExitCode::SUCCESS
                 }
                 Err(e) => {

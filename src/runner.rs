@@ -126,14 +126,46 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Report, String> {
 /// Continues the run in `opts.out` from its checkpoint (`cedem resume`):
 /// drops the trajectory frames, time-series and cell-table rows and VTK
 /// frames written after it, then runs on and appends, so that the outputs
-/// equal those of the same run done in one go. A checkpoint of a finished
-/// run only rewrites the final outputs. `opts.force` and `opts.vtk` are
+/// equal those of the same run done in one go. A finished run whose final
+/// outputs are all written is left as it is ([`finished`]); a checkpoint of
+/// a finished run stopped while writing them only rewrites those outputs. `opts.force` and `opts.vtk` are
 /// ignored: the VTK series goes on if the run has one.
 pub fn resume(opts: &RunOptions) -> Result<Report, ResumeError> {
     crate::selfcheck::resolve();
     let pool = pool(opts.threads).map_err(ResumeError::Failed)?;
     let threads = pool.current_num_threads();
     pool.install(|| resume_in_pool(opts, threads))
+}
+
+/// The report of the finished run in `dir` when there is nothing to resume:
+/// its checkpoint is that of a completed (or confluent) run, and the final
+/// outputs of that state were all written (`summary.json` of the same
+/// status, step and checksum, `cells.csv`, `final.png`). [`resume`] then
+/// changes no file and returns this report (`cedem resume` says the run is
+/// complete); `None` otherwise, also for a finished run stopped while it
+/// wrote its final outputs, which a resume writes again.
+pub fn finished(dir: &Path) -> Option<Report> {
+    let ck = checkpoint::read(&dir.join(checkpoint::FILE_NAME)).ok()?;
+    let (outcome, status) = match ck.status {
+        Status::Completed => (Outcome::Completed, "completed"),
+        Status::Confluent => (Outcome::Confluent, "confluent"),
+        _ => return None,
+    };
+    let outputs = ["cells.csv", "final.png", "trajectory.gsd", "timeseries.csv"];
+    if !outputs.iter().all(|f| dir.join(f).is_file()) {
+        return None;
+    }
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    let summary: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let checksum = ck.tissue.checksum();
+    let same = summary["status"] == status
+        && summary["steps"] == ck.tissue.step
+        && summary["checksum"] == format!("{checksum:016x}");
+    same.then_some(Report {
+        outcome,
+        summary,
+        checksum,
+    })
 }
 
 /// A pool of `threads` workers (0 = one per core), with an error for people.
@@ -231,6 +263,13 @@ fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeErr
     let refused = ResumeError::Refused;
     if !dir.is_dir() {
         return Err(refused(format!("{} is not a directory", dir.display())));
+    }
+    // A finished run: nothing to do, and no file touched (not even the
+    // lock file's text), unless another process holds the directory.
+    if lock::holder(dir).is_none()
+        && let Some(report) = finished(dir)
+    {
+        return Ok(report);
     }
     let path = dir.join(checkpoint::FILE_NAME);
     if !path.exists() {

@@ -895,3 +895,40 @@ fn removed_cells_are_counted_by_type_and_mothers_are_not() {
     assert_eq!(run.removed_by_type().unwrap(), [0, 1]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The snapshot of `cedem render` and `cedem analyze` draws each ring's
+/// membrane band closed all round: no notch at the ring's first bead (at
+/// 3 o'clock on a round cell), where a path only closed back at its start
+/// would end in two butt ends.
+#[test]
+fn a_snapshot_ring_band_closes_all_round() {
+    use cedem::output::plot::{self, ColourBy, Snapshot};
+    let m = model(DomainKind::Periodic, [6.0, 6.0]);
+    let mut t = Tissue::default();
+    let c = DVec2::new(3.0, 3.0);
+    add(
+        &mut t,
+        1,
+        &cedem::geometry::regular_polygon(c, 1.5, 24, 0.0),
+    );
+    let s = Snapshot::of(&t, &m, ColourBy::Type, 600);
+    let p = plot::rasterise(&s).unwrap();
+    let (w, h) = (f64::from(p.width()), f64::from(p.height()));
+    assert!(
+        (m.repulsion_range * w / 6.0).round() >= 2.0,
+        "a band is drawn"
+    );
+    // Just outside the ring, in the band, every 0.1° around the cell.
+    let r = 1.5 + 0.3 * m.repulsion_range;
+    let mut white = Vec::new();
+    for k in 0..3600 {
+        let a = f64::from(k) * std::f64::consts::PI / 1800.0;
+        let q = c + r * DVec2::new(a.cos(), a.sin());
+        let (x, y) = ((q.x * w / 6.0) as u32, (h - q.y * h / 6.0) as u32);
+        let px = p.pixel(x, y).unwrap().demultiply();
+        if (px.red(), px.green(), px.blue()) == (255, 255, 255) {
+            white.push(f64::from(k) / 10.0);
+        }
+    }
+    assert!(white.is_empty(), "white in the band at {white:?} degrees");
+}

@@ -559,8 +559,24 @@ fn compare_judges_the_friction_claims_on_two_runs() {
         c3["measured"]
     );
     assert_eq!(c3["holds"], true);
+    // The criterion names the times it measured at, not the paper's 10·T_div.
+    let criterion = c3["criterion"].as_str().unwrap();
+    assert!(!criterion.contains("T_div"), "{criterion}");
+    assert!(criterion.ends_with(" (μ=20)"), "{criterion}");
+    assert!(
+        criterion.contains("at t = 0.12") && criterion.contains("t = 0.06"),
+        "{criterion}"
+    );
     assert_eq!(claim3(&claims(&short, &long))["holds"], false);
-    assert_eq!(claim3(&claims(&long, &long))["holds"], false);
+    let same = claim3(&claims(&long, &long));
+    assert_eq!(same["holds"], false);
+    assert!(
+        same["criterion"]
+            .as_str()
+            .unwrap()
+            .contains("both at t = 0.12"),
+        "{same}"
+    );
     // The table, and a clear error for a directory that is not a run.
     let o = cedem(&["compare", long.to_str().unwrap(), short.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("| 3 | After 10 division cycles"));

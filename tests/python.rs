@@ -10,7 +10,7 @@
 use std::io::Write as _;
 use std::process::Command;
 
-const INSTALL: &str = "python3 -m venv .venv && .venv/bin/pip install ./python pytest numpy matplotlib pandas 'dask[distributed]', \
+const INSTALL: &str = "python3 -m venv .venv && .venv/bin/pip install './python[test]', \
      then CEDEM_PYTHON=.venv/bin/python";
 
 #[test]

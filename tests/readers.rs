@@ -5,9 +5,10 @@
 //!
 //! The Python is `CEDEM_PYTHON` if set, else `python3`. Without the
 //! packages (`gsd`, `vtk`, `pandas`, `pytest`, `numpy`) the Python part is
-//! skipped with a note on stderr, unless `CEDEM_REQUIRE_PYTHON=1`, when it
+//! skipped with a `skipped:` line on stderr that shows in a plain `cargo test`, unless `CEDEM_REQUIRE_PYTHON=1`, when it
 //! fails and says how to install them.
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -112,7 +113,20 @@ fn run_vtk_equals_convert_and_the_real_readers_open_every_format() {
     let (o, c) = (out.to_str().unwrap(), conv.to_str().unwrap());
     let r = cedem(&["convert", o, "--vtk", "--csv", "--out", c]);
     assert!(r.status.success(), "{}", stderr(&r));
-    assert!(stderr(&r).contains("11 frames"), "{}", stderr(&r));
+    // It says what it wrote, and where.
+    let said = stderr(&r);
+    let pvd = conv.join("vtk").join("trajectory.pvd");
+    assert!(said.contains("wrote 11 frames as VTK PolyData"), "{said}");
+    assert!(
+        said.contains("frame_000000.vtp … frame_000010.vtp"),
+        "{said}"
+    );
+    assert!(said.contains(&pvd.display().to_string()), "{said}");
+    let table = conv.join("cell_frames.csv");
+    assert!(
+        said.contains(&format!("wrote {}", table.display())),
+        "{said}"
+    );
     assert_same_files(&vdir, &conv.join("vtk"));
     assert_eq!(
         std::fs::read(conv.join("cell_frames.csv")).unwrap(),
@@ -191,7 +205,9 @@ fn python_readers(dir: &Path) {
         if required {
             panic!("CEDEM_REQUIRE_PYTHON=1: {how}");
         }
-        eprintln!("skipped: the Python readers test: {how}");
+        // Straight to stderr, past the test harness's capture, so that a
+        // skip is seen in a plain `cargo test` (as tests/python.rs does).
+        let _ = writeln!(std::io::stderr(), "skipped: the Python readers test: {how}");
         return;
     }
     let o = Command::new(&python)

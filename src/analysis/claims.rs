@@ -355,8 +355,16 @@ fn describe_loads(table: &[super::interfaces::TypePairLoad], model: &Model) -> S
 pub fn claim3(mu0: Measured, mu20: Measured) -> Claim {
     let statement =
         "After 10 division cycles, μ = 20 gives fewer cells and a more porous tissue than μ = 0";
+    // The times the runs were measured at (10·T_div in `cedem figures`;
+    // any two runs' last frames in `cedem compare`).
+    let (t0, t20) = (mu0.frame.time, mu20.frame.time);
+    let at = if t0 == t20 {
+        format!("both at t = {}", num(t0))
+    } else {
+        format!("at t = {} (μ=0) and t = {} (μ=20)", num(t0), num(t20))
+    };
     let criterion =
-        "N(μ=20) < N(μ=0) and porosity 1 − coverage (μ=20) > porosity (μ=0), both at t = 10·T_div";
+        format!("N(μ=20) < N(μ=0) and porosity 1 − coverage (μ=20) > porosity (μ=0), {at}");
     let (n0, n20) = (mu0.frame.cells.len(), mu20.frame.cells.len());
     let (p0, p20) = (1.0 - mu0.frame.coverage, 1.0 - mu20.frame.coverage);
     let mut p = Parts::default();
@@ -368,7 +376,7 @@ pub fn claim3(mu0: Measured, mu20: Measured) -> Claim {
     claim(
         "3",
         statement,
-        criterion,
+        &criterion,
         &p,
         format!("{}; {}", mu0.tag(), mu20.tag()),
     )

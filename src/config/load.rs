@@ -176,12 +176,53 @@ fn place(err: ConfigError, text: &str, set_keys: &[(String, String)], key: &str)
         key == k || key.starts_with(&format!("{k}.")) || key.starts_with(&format!("{k}["))
     });
     match from_set {
-        Some((_, arg)) => ConfigError {
-            origin: format!("--set {arg}"),
-            ..err
-        },
+        Some((set, arg)) => {
+            // The key as the user wrote it (`cell_type.soft.stiffness`),
+            // not as serde reports it (`cell_type[1].stiffness`).
+            let written = arg.split_once('=').map_or(arg.as_str(), |(w, _)| w.trim());
+            let (from, to) = written_head(set, written);
+            let rename = |s: &str| {
+                if from == to {
+                    s.to_string()
+                } else if s == from {
+                    to.clone()
+                } else {
+                    s.replace(&format!("{from}."), &format!("{to}."))
+                        .replace(&format!("{from}["), &format!("{to}["))
+                }
+            };
+            ConfigError {
+                origin: format!("--set {arg}"),
+                key: err.key.as_deref().map(rename),
+                message: rename(&err.message),
+                help: err.help.as_deref().map(rename),
+                ..err
+            }
+        }
         None => err.at(text, span_of(text, key)),
     }
+}
+
+/// The parts of a `--set` key that differ between serde's form `set`
+/// (`cell_type[1].stiffness`) and the form the user `written`
+/// (`cell_type.soft.stiffness`): the heads before their common trailing
+/// segments (`cell_type[1]`, `cell_type.soft`); equal when no element of an
+/// array of tables was chosen by name.
+fn written_head(set: &str, written: &str) -> (String, String) {
+    let a: Vec<&str> = set.split('.').collect();
+    let b: Vec<&str> = written.split('.').map(str::trim).collect();
+    let common = a
+        .iter()
+        .rev()
+        .zip(b.iter().rev())
+        .take_while(|(x, y)| x == y)
+        .count()
+        .min(a.len() - 1)
+        .min(b.len() - 1);
+    (
+        a[..a.len() - common].join("."),
+        b[..b.len() - common].join("."),
+    )
 }
 
 /// An error about `key` found after loading (e.g. an initial state that does
@@ -507,6 +548,25 @@ stiffness = 250.0
         let e = &load_str("t.toml", &text, &[]).unwrap_err()[0];
         assert_eq!(e.key.as_deref(), Some("cell_type[1].stiffness"));
         assert_eq!(e.line, Some(15));
+    }
+
+    #[test]
+    fn an_error_from_a_set_names_the_key_as_written() {
+        let e =
+            &load_str("t.toml", GOOD, &["cell_type.soft.stiffness=-250".into()]).unwrap_err()[0];
+        assert_eq!(e.key.as_deref(), Some("cell_type.soft.stiffness"), "{e}");
+        assert!(!e.to_string().contains("cell_type[1]"), "{e}");
+        let e = &load_str("t.toml", GOOD, &["cell_type.1.stiffness=-250".into()]).unwrap_err()[0];
+        assert_eq!(e.key.as_deref(), Some("cell_type.1.stiffness"), "{e}");
+        let e = &load_str("t.toml", GOOD, &["cell_type.soft.stifness=3".into()]).unwrap_err()[0];
+        assert_eq!(e.key.as_deref(), Some("cell_type.soft.stifness"), "{e}");
+        assert_eq!(
+            e.help.as_deref(),
+            Some("did you mean `cell_type.soft.stiffness`?"),
+            "{e}"
+        );
+        let e = &load_str("t.toml", GOOD, &["contact.friction=-1".into()]).unwrap_err()[0];
+        assert_eq!(e.key.as_deref(), Some("contact.friction"), "{e}");
     }
 
     #[test]

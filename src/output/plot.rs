@@ -896,9 +896,12 @@ impl Plot for Snapshot {
             )
             .map_err(perr)?;
         let px_per_unit = f64::from(w - self.bar_width()) / (hi.x - lo.x).max(1e-9);
+        // The ring as a path that goes once more over its first side, so
+        // that the first vertex is a joint like the others (a path only
+        // closed back at its start ends there in two butt ends: a notch).
         let closed = |s: &Shape| {
             let mut pts = s.points.clone();
-            pts.push(s.points[0]);
+            pts.extend(s.points.iter().take(2).copied());
             pts
         };
         let band = (self.membrane * px_per_unit).round() as u32;

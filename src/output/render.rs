@@ -1,5 +1,7 @@
 //! PNG snapshots of the tissue: each cell a filled polygon in its type's
-//! colour with a thin darker outline, on white, y axis up.
+//! colour, with its membrane band (the ring stroked as wide as a bead, r_R:
+//! what the coverage counts) in the same colour and a thin darker outline
+//! along the bead centres, on white, y axis up.
 //!
 //! The view is the box `[0, Lx] × [0, Ly]` for periodic and walled domains.
 //! In a periodic box each ring is drawn at the image whose centroid lies in
@@ -109,24 +111,30 @@ pub fn render_pixmap(tissue: &Tissue, model: &Model, opts: &RenderOptions) -> Pi
         width: (0.012 * scale).clamp(1.0, 4.0) as f32,
         ..Stroke::default()
     };
-    let mut fill = Paint {
+    let mut paint = Paint {
         anti_alias: true,
         ..Paint::default()
     };
-    let mut line = fill.clone();
+    // The membrane band: each ring stroked in its cell's colour, as wide as
+    // a bead (r_R), round at the corners, so that the picture covers what
+    // `coverage` counts (the polygon and the bead discs along the ring).
+    let band = Stroke {
+        width: (model.repulsion_range * scale) as f32,
+        line_join: tiny_skia::LineJoin::Round,
+        ..Stroke::default()
+    };
 
+    // Every image of every cell: its path, fill and outline colours.
+    let mut drawn: Vec<(tiny_skia::Path, [u8; 3])> = Vec::new();
     for c in 0..tissue.n_cells() {
         let ring = tissue.ring(c);
         if ring.len() < 3 || !ring.iter().all(|p| p.is_finite()) {
             continue;
         }
-        let [r, g, b] = model
+        let colour = model
             .types
             .get(usize::from(tissue.cells[c].type_id))
             .map_or(FALLBACK_COLOUR, |t| t.colour);
-        fill.set_color_rgba8(r, g, b, 255);
-        let dark = |v: u8| (f64::from(v) * 0.55) as u8;
-        line.set_color_rgba8(dark(r), dark(g), dark(b), 255);
 
         // The images to draw: shifts of the whole ring.
         let mut shifts = Vec::with_capacity(4);
@@ -138,10 +146,14 @@ pub fn render_pixmap(tissue: &Tissue, model: &Model, opts: &RenderOptions) -> Pi
                 lo_r = lo_r.min(*p);
                 hi_r = hi_r.max(*p);
             }
+            // The band reaches half a bead past the ring.
+            let half = DVec2::splat(0.5 * model.repulsion_range);
             for ix in -1..=1 {
                 for iy in -1..=1 {
                     let s = base + size * DVec2::new(f64::from(ix), f64::from(iy));
-                    if (lo_r + s).cmplt(size).all() && (hi_r + s).cmpgt(DVec2::ZERO).all() {
+                    if (lo_r - half + s).cmplt(size).all()
+                        && (hi_r + half + s).cmpgt(DVec2::ZERO).all()
+                    {
                         shifts.push(s);
                     }
                 }
@@ -149,15 +161,26 @@ pub fn render_pixmap(tissue: &Tissue, model: &Model, opts: &RenderOptions) -> Pi
         } else {
             shifts.push(DVec2::ZERO);
         }
-
         for s in shifts {
-            let Some(path) = ring_path(ring, s, &to_px) else {
-                continue;
-            };
-            pixmap.fill_path(&path, &fill, FillRule::Winding, Transform::identity(), None);
-            if opts.outline {
-                pixmap.stroke_path(&path, &line, &stroke, Transform::identity(), None);
+            if let Some(path) = ring_path(ring, s, &to_px) {
+                drawn.push((path, colour));
             }
+        }
+    }
+    // Fills and bands first, then every outline, so that no band hides a
+    // neighbour's outline.
+    for (path, [r, g, b]) in &drawn {
+        paint.set_color_rgba8(*r, *g, *b, 255);
+        pixmap.fill_path(path, &paint, FillRule::Winding, Transform::identity(), None);
+        if band.width >= 1.0 {
+            pixmap.stroke_path(path, &paint, &band, Transform::identity(), None);
+        }
+    }
+    if opts.outline {
+        let dark = |v: u8| (f64::from(v) * 0.55) as u8;
+        for (path, [r, g, b]) in &drawn {
+            paint.set_color_rgba8(dark(*r), dark(*g), dark(*b), 255);
+            pixmap.stroke_path(path, &paint, &stroke, Transform::identity(), None);
         }
     }
     pixmap
@@ -238,6 +261,45 @@ mod tests {
             },
         );
         assert_eq!(rgb(&plain, ax - 90, ay), model.types[0].colour);
+    }
+
+    /// The fraction of the picture's pixels that are not white.
+    fn painted(p: &Pixmap) -> f64 {
+        let n = p.pixels().iter().filter(|c| {
+            let c = c.demultiply();
+            (c.red(), c.green(), c.blue()) != (255, 255, 255)
+        });
+        n.count() as f64 / f64::from(p.width() * p.height())
+    }
+
+    #[test]
+    fn the_picture_covers_what_coverage_counts() {
+        // Cells apart, touching and pressed together, across the periodic
+        // edges too: the coloured part of the picture is the covered part
+        // of the box (the polygons with the membrane band of width r_R).
+        let model = Model::from_scenario(&Scenario::default());
+        let mut t = Tissue::default();
+        for (k, (x, y)) in [(3.0, 3.0), (5.1, 3.0), (8.0, 9.0), (11.7, 6.0), (4.0, 11.8)]
+            .into_iter()
+            .enumerate()
+        {
+            add_cell(&mut t, (k % 2) as u16, DVec2::new(x, y), 1.0);
+        }
+        let p = render_pixmap(&t, &model, &RenderOptions::default());
+        let coverage = crate::measure::coverage(&t, &model, 0.01);
+        let seen = painted(&p);
+        assert!(
+            (seen - coverage).abs() < 0.005,
+            "picture {seen:.4} vs coverage {coverage:.4} (r_R {}, box {}, {}x{})",
+            model.repulsion_range,
+            model.domain.size,
+            p.width(),
+            p.height()
+        );
+        // The polygons through the bead centres alone cover less: the band
+        // is what the picture must not leave out.
+        let polygons: f64 = (0..t.n_cells()).map(|c| t.area(c)).sum::<f64>() / 144.0;
+        assert!(coverage > 1.1 * polygons, "{coverage} vs {polygons}");
     }
 
     #[test]

@@ -355,3 +355,75 @@ fn a_hand_edited_scenario_in_a_run_directory_is_refused_like_cedem_run_or_resume
     );
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// Every file under `dir` (recursively, the lock file and `vtk/` too):
+/// relative name, bytes and modification time, sorted by name.
+fn every_file(dir: &Path) -> Vec<(PathBuf, Vec<u8>, std::time::SystemTime)> {
+    let mut out = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                todo.push(p);
+            } else {
+                let modified = std::fs::metadata(&p).unwrap().modified().unwrap();
+                let name = p.strip_prefix(dir).unwrap().to_path_buf();
+                out.push((name, std::fs::read(&p).unwrap(), modified));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn resume_of_a_finished_run_says_it_is_complete_and_changes_no_file() {
+    let out = scratch("finished");
+    let o = out.to_str().unwrap();
+    let r = cedem(&run_args(o, &["--vtk"]));
+    assert!(r.status.success(), "{}", stderr(&r));
+    let before = every_file(&out);
+    assert!(before.iter().any(|(n, _, _)| n.starts_with("vtk")));
+    let r = cedem(&["resume", o]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let err = stderr(&r);
+    assert!(err.contains("the run is complete"), "{err}");
+    assert!(err.contains("no file was changed"), "{err}");
+    let after = every_file(&out);
+    assert_eq!(
+        before.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        after.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        "the same files"
+    );
+    for (b, a) in before.iter().zip(&after) {
+        assert!(b.1 == a.1, "{} changed", b.0.display());
+        assert_eq!(b.2, a.2, "{} was written again", b.0.display());
+    }
+    // The library's resume leaves it as it is too.
+    let opts = cedem::runner::RunOptions::new(out.clone());
+    let report = cedem::runner::resume(&opts).expect("a finished run resumes to itself");
+    assert_eq!(report.summary["status"], "completed");
+    assert_eq!(every_file(&out), after);
+    // A finished run stopped while writing its final outputs: the resume
+    // writes them again, from the checkpoint.
+    std::fs::remove_file(out.join("summary.json")).unwrap();
+    let r = cedem(&["resume", o]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert!(
+        !stderr(&r).contains("the run is complete"),
+        "{}",
+        stderr(&r)
+    );
+    let again = summary(&out);
+    let old: serde_json::Value = serde_json::from_slice(
+        &before
+            .iter()
+            .find(|f| f.0 == Path::new("summary.json"))
+            .unwrap()
+            .1,
+    )
+    .unwrap();
+    assert_eq!(again["checksum"], old["checksum"]);
+    std::fs::remove_dir_all(&out).unwrap();
+}
