@@ -128,8 +128,9 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Report, String> {
 /// frames written after it, then runs on and appends, so that the outputs
 /// equal those of the same run done in one go. A finished run whose final
 /// outputs are all written is left as it is ([`finished`]); a checkpoint of
-/// a finished run stopped while writing them only rewrites those outputs. `opts.force` and `opts.vtk` are
-/// ignored: the VTK series goes on if the run has one.
+/// a finished run stopped while writing them only rewrites those outputs.
+/// `opts.force` and `opts.vtk` are ignored: the VTK series goes on if the
+/// run has one.
 pub fn resume(opts: &RunOptions) -> Result<Report, ResumeError> {
     crate::selfcheck::resolve();
     let pool = pool(opts.threads).map_err(ResumeError::Failed)?;
