@@ -490,6 +490,7 @@ fn frame(cells: &[(u16, f64, f64, f64)], coverage: f64) -> Frame {
             contacts: 0,
             contact_force: f,
             can_divide: true,
+            stress: [0.0; 3],
         })
         .collect();
     let mut count = vec![0; 2];
@@ -508,6 +509,7 @@ fn frame(cells: &[(u16, f64, f64, f64)], coverage: f64) -> Frame {
         max_bond: 0.1,
         sides: vec![Vec::new(); cells.len()],
         interfaces: vec![Vec::new(); cells.len()],
+        beads: Vec::new(),
     }
 }
 
@@ -688,6 +690,9 @@ fn analyze_and_render_a_tiny_run() {
         "growth",
         "size_map",
         "force_map",
+        "force_beads",
+        "stress_map",
+        "stress_beads",
     ] {
         for ext in ["png", "svg", "csv"] {
             let p = out.join(format!("{f}.{ext}"));

@@ -176,6 +176,11 @@ fn every_scenario_runs_briefly_and_writes_its_outputs() {
             "y",
             "neighbours",
             "contact_force",
+            "stress_xx",
+            "stress_xy",
+            "stress_yy",
+            "stress_pressure",
+            "stress_shear",
         ] {
             assert!(
                 header.split(',').any(|h| h == c),

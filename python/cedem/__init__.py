@@ -95,7 +95,11 @@ class Frame:
             them: ``id``, ``type_id``, ``type`` (name), ``generation``,
             ``parent`` (−1: none), ``lineage``, ``area`` [length²],
             ``perimeter`` [length], ``centroid`` (``(n, 2)``, [length]),
-            ``circularity``, ``neighbours``, ``contact_force`` [force].
+            ``circularity``, ``neighbours``, ``contact_force`` [force],
+            ``stress`` (``(n, 3)``: ``[σ_xx, σ_xy, σ_yy]`` from the contact
+            forces, tension positive), ``stress_pressure`` (``−tr σ / 2``)
+            and ``stress_shear`` [force/length] (NaN for a trajectory
+            written before they were measured).
         types: names of the cell types; ``cells["type_id"]`` indexes it.
     """
 

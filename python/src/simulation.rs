@@ -332,6 +332,11 @@ impl PySimulation {
     /// - ``contact_force`` (float64): ``F_c``, the sum over the cell's beads
     ///   of the magnitude of the contact force from other cells [force]
     /// - ``can_divide`` (bool): whether the cell may still divide
+    /// - ``stress`` (float64, ``(n, 3)``): ``[σ_xx, σ_xy, σ_yy]``, the cell's
+    ///   stress from the contact forces on its beads, tension positive
+    ///   [force/length] (docs/formats.md, ``cells.csv``)
+    /// - ``stress_pressure`` (float64): ``−tr σ / 2`` [force/length]
+    /// - ``stress_shear`` (float64): the largest shear stress [force/length]
     fn cells<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let frame = self.measure(py);
         let c = &frame.cells;
@@ -365,6 +370,13 @@ impl PySimulation {
         d.set_item(
             "can_divide",
             array(py, c.iter().map(|m| m.can_divide).collect()),
+        )?;
+        crate::trajectory::stress_items(
+            py,
+            &d,
+            c.iter().map(|m| m.stress).collect(),
+            floats(&|m| m.stress_pressure()),
+            floats(&|m| m.stress_shear()),
         )?;
         Ok(d)
     }

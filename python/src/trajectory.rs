@@ -166,7 +166,8 @@ impl Trajectory {
             .run
             .frame_index(i)
             .map_err(pyo3::exceptions::PyIndexError::new_err)?;
-        let data = cedem::analysis::analyze::load_frame(&self.run, k).map_err(PyOSError::new_err)?;
+        let data =
+            cedem::analysis::analyze::load_frame(&self.run, k).map_err(PyOSError::new_err)?;
         let t = cedem::analysis::topology::topology(&data.frame, |_| true);
         json_to_py(py, &cedem::analysis::epithelia::summary(&t))
     }
@@ -225,6 +226,17 @@ impl Trajectory {
             .scalars(k, "log/cells/contacts")
             .unwrap_or_else(|_| neighbours.clone());
         let contact_force: Vec<f64> = r.scalars(k, "log/cells/contact_force").map_err(os)?;
+        // Files written before the cells' stress was measured lack it: NaN.
+        let nan = |m| vec![f64::NAN; m];
+        let stress: Vec<[f64; 3]> = r
+            .arrays(k, "log/cells/stress")
+            .unwrap_or_else(|_| vec![[f64::NAN; 3]; ids.len()]);
+        let stress_pressure: Vec<f64> = r
+            .scalars(k, "log/cells/stress_pressure")
+            .unwrap_or_else(|_| nan(ids.len()));
+        let stress_shear: Vec<f64> = r
+            .scalars(k, "log/cells/stress_shear")
+            .unwrap_or_else(|_| nan(ids.len()));
         let coverage: f64 = r.scalar(k, "log/coverage").map_err(os)?;
 
         let model = &r.model;
@@ -273,6 +285,7 @@ impl Trajectory {
             array(py, contacts.iter().map(|&x| i64::from(x)).collect()),
         )?;
         cells.set_item("contact_force", array(py, contact_force))?;
+        stress_items(py, &cells, stress, stress_pressure, stress_shear)?;
 
         let d = PyDict::new(py);
         d.set_item("index", k)?;
@@ -298,4 +311,23 @@ impl Trajectory {
         d.set_item("cells", cells)?;
         Ok(d)
     }
+}
+
+/// Sets a cells dict's ``stress`` (``(n, 3)``), ``stress_pressure`` and
+/// ``stress_shear`` arrays.
+pub(crate) fn stress_items(
+    py: Python<'_>,
+    d: &Bound<'_, PyDict>,
+    stress: Vec<[f64; 3]>,
+    pressure: Vec<f64>,
+    shear: Vec<f64>,
+) -> PyResult<()> {
+    use numpy::IntoPyArray;
+    let n = stress.len();
+    let flat: Vec<f64> = stress.into_iter().flatten().collect();
+    let a = numpy::ndarray::Array2::from_shape_vec((n, 3), flat).expect("three values per row");
+    d.set_item("stress", a.into_pyarray(py))?;
+    d.set_item("stress_pressure", array(py, pressure))?;
+    d.set_item("stress_shear", array(py, shear))?;
+    Ok(())
 }

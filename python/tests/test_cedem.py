@@ -354,8 +354,12 @@ def test_run_and_load_round_trip(tmp_path):
     assert np.array_equal(last.velocities, sim.velocities())
     assert np.array_equal(last.contact_forces, sim.contact_forces())
     cells = sim.cells()
-    for key in ("id", "type_id", "generation", "parent", "lineage", "area", "perimeter", "circularity", "neighbours", "contacts", "contact_force"):
+    for key in ("id", "type_id", "generation", "parent", "lineage", "area", "perimeter", "circularity", "neighbours", "contacts", "contact_force", "stress", "stress_pressure", "stress_shear"):
         assert np.array_equal(last.cells[key], cells[key]), key
+    # The stress of the cells in contact is that of their beads' contact forces.
+    assert cells["stress"].shape == (last.n_cells, 3)
+    assert np.allclose(cells["stress_pressure"], -0.5 * (cells["stress"][:, 0] + cells["stress"][:, 2]))
+    assert np.any(cells["stress_pressure"] > 0.0)
     assert np.abs(last.cells["centroid"] - cells["centroid"]).max() < 1e-12
     assert np.array_equal(last.bead_cell_id, cells["id"][sim.bead_cell()])
 

@@ -16,6 +16,9 @@
 //! | `growth.*` | cells per type over time (every frame), and coverage |
 //! | `size_map.*` | mean cell area per bin; voids black; stiff centroids white |
 //! | `force_map.*` | mean `F_c` per bin, Gaussian-smoothed; voids black; stiff centroids white |
+//! | `force_beads.*` | contact force per unit area from the beads, Gaussian of one cell radius, pixels of `r_R` ([`super::fields`]) |
+//! | `stress_map.*` | mean cell pressure `−tr σ/2` per bin, smoothed as `force_map` |
+//! | `stress_beads.*` | the cells' stress spread from their beads as `force_beads`, drawn as `−tr σ/2` |
 //! | `snapshot.*` | the tissue, interpenetration regions light purple, crossing points purple |
 //! | `crossings.csv` | crossing membrane segments: cells and point |
 //! | `interfaces.csv` | interface loads by pair of types: load per unit length of interface and interface length per cell ([`super::interfaces`]) |
@@ -249,6 +252,47 @@ pub fn write_map(
     write_atomic(&stem.with_extension("csv"), map.to_csv().as_bytes())
 }
 
+/// The maps beside the per-cell force map, at `stems` (`.png`, `.svg`,
+/// `.csv` each): the contact force per unit area at bead resolution, the
+/// per-cell stress map (mean cell pressure per bin of side `bin`, smoothed
+/// over `sigma` bins) and the stress map at bead resolution
+/// ([`super::fields`]). `when` ends each title.
+pub fn write_bead_maps(
+    stems: [&Path; 3],
+    frame: &Frame,
+    model: &Model,
+    (bin, sigma): (f64, f64),
+    when: &str,
+    dots: Vec<DVec2>,
+) -> Result<(), String> {
+    use super::fields;
+    let r = super::claims::num(fields::sigma_of(frame));
+    write_map(
+        stems[0],
+        &format!("Contact force per unit area, Gaussian σ = {r}, {when}"),
+        &fields::force_density(frame, model),
+        ColourMap::Plasma,
+        "contact force per area",
+        dots.clone(),
+    )?;
+    write_map(
+        stems[1],
+        &format!("Cell pressure −tr σ/2 per bin (smoothed), {when}"),
+        &fields::cell_pressure_map(frame, model, bin, sigma),
+        ColourMap::Plasma,
+        "mean cell pressure",
+        dots.clone(),
+    )?;
+    write_map(
+        stems[2],
+        &format!("Stress −tr σ/2, Gaussian σ = {r}, {when}"),
+        &fields::pressure_density(frame, model),
+        ColourMap::Plasma,
+        "pressure −tr σ/2",
+        dots,
+    )
+}
+
 /// The interpenetration raster of a frame.
 pub fn overlap_of(data: &FrameData, run: &RunData, resolution: Option<f64>) -> Overlap {
     overlap::overlap(
@@ -444,6 +488,18 @@ pub fn analyze(dir: &Path, out: &Path, opts: &AnalyzeOptions) -> Result<serde_js
         &fmap,
         ColourMap::Plasma,
         "mean contact force",
+        dots.clone(),
+    )?;
+    write_bead_maps(
+        [
+            &out.join("force_beads"),
+            &out.join("stress_map"),
+            &out.join("stress_beads"),
+        ],
+        frame,
+        model,
+        (bin, opts.smooth_sigma),
+        &when,
         dots,
     )?;
 

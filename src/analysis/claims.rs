@@ -291,6 +291,11 @@ pub fn claim2(m: Measured) -> Claim {
         num(on_map[st as usize]),
         num(on_map[so as usize])
     ));
+    // The cells' stress and the maps at bead resolution (notes only).
+    let bin = maps::default_bin(m.a_div());
+    let stress =
+        super::fields::StressReading::of(m.frame, m.model, (st, so), bin, maps::FORCE_MAP_SIGMA);
+    stress.notes(num).into_iter().for_each(|n| p.info(n));
     let loads = super::interfaces::by_type_pair(m.frame);
     if !loads.is_empty() {
         p.info(format!(

@@ -1,6 +1,6 @@
 //! Analysis of finished runs (MODEL.md §8): reading frames back
 //! from a run directory, distributions and the exponential fit of the force
-//! tail, maps, interpenetration regions, contact graphs, the shapes of the
+//! tail, maps (per cell, and at bead resolution), interpenetration regions, contact graphs, the shapes of the
 //! Fig. 2 colonies, the interface loads by pair of types, and the paper's
 //! claims measured on runs.
 //!
@@ -15,6 +15,7 @@ pub mod compare;
 pub mod contacts;
 pub mod dist;
 pub mod epithelia;
+pub mod fields;
 pub mod interfaces;
 pub mod maps;
 pub mod overlap;

@@ -632,6 +632,7 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
             claims::num(fmap.grid.bin[0])
         ),
     );
+    fig3c_beside(out, &mix.at.frame, &mix.run.model, bin, &mut add)?;
 
     // Figs. 4, 5: ten division cycles at μ = 0 and 20.
     let (m0, m20) = (&t5.m0, &t5.m20);
@@ -837,4 +838,47 @@ pub fn figures(opts: &FigureOptions) -> Result<PathBuf, String> {
     let cj = serde_json::to_string_pretty(&claims_out).expect("plain JSON") + "\n";
     write_atomic(&out.join("claims.json"), cj.as_bytes())?;
     Ok(path)
+}
+
+/// The maps beside Fig. 3c ([`analyze::write_bead_maps`]): `fig3c-beads`,
+/// `fig3c-stress` and `fig3c-stress-beads`, with their captions.
+fn fig3c_beside(
+    out: &Path,
+    frame: &crate::measure::Frame,
+    model: &crate::model::Model,
+    bin: f64,
+    add: &mut impl FnMut(&str, String),
+) -> Result<(), String> {
+    let names = ["fig3c-beads", "fig3c-stress", "fig3c-stress-beads"];
+    let stems = names.map(|n| out.join(n));
+    let dots = analyze::centroids_of(frame, analyze::stiff_type(model));
+    analyze::write_bead_maps(
+        [&stems[0], &stems[1], &stems[2]],
+        frame,
+        model,
+        (bin, maps::FORCE_MAP_SIGMA),
+        "Fig. 3c frame",
+        dots,
+    )?;
+    let sigma = claims::num(crate::analysis::fields::sigma_of(frame));
+    add(
+        names[0],
+        format!(
+            "Fig. 3c at bead resolution) contact force per unit area from the beads themselves, Gaussian of one cell radius (σ = {sigma}), pixels of one bead diameter; same frame; white dots: stiff-cell centroids."
+        ),
+    );
+    add(
+        names[1],
+        format!(
+            "Stress map) mean cell pressure −tr σ/2 of the cells' stress from their contact forces, per bin of side {} (smoothed, σ = 1 bin); same frame; black: voids; white dots: stiff-cell centroids.",
+            claims::num(bin)
+        ),
+    );
+    add(
+        names[2],
+        format!(
+            "Stress map at bead resolution) the cells' stress spread from their beads (Gaussian σ = {sigma}), drawn as −tr σ/2; same frame; white dots: stiff-cell centroids."
+        ),
+    );
+    Ok(())
 }

@@ -2,11 +2,12 @@
 //! centroid, circularity, neighbours and contact force; per tissue the cell
 //! counts by type, covered fraction (rasterised union of the polygons),
 //! interpenetration (crossing membrane segments of different cells) and
-//! confluence.
+//! confluence; per cell its stress from the contact forces ([`stress`]).
 //!
 //! Runs at output frames only, never in the step loop.
 
 pub mod sides;
+pub mod stress;
 
 use crate::geometry;
 use crate::model::Model;
@@ -47,6 +48,23 @@ pub struct CellMeasure {
     pub contact_force: f64,
     /// Whether the cell may still divide.
     pub can_divide: bool,
+    /// Stress from the contact forces on its beads, `[σ_xx, σ_xy, σ_yy]`
+    /// [force/length], tension positive ([`stress`]).
+    pub stress: [f64; 3],
+}
+
+impl CellMeasure {
+    /// Pressure of the cell's stress, `−tr σ / 2` [force/length]: positive
+    /// when the tissue compresses it.
+    pub fn stress_pressure(&self) -> f64 {
+        stress::pressure(self.stress)
+    }
+
+    /// Largest shear stress of the cell's stress [force/length]
+    /// ([`stress::shear`]).
+    pub fn stress_shear(&self) -> f64 {
+        stress::shear(self.stress)
+    }
 }
 
 /// A crossing of two membrane segments of different cells.
@@ -87,6 +105,9 @@ pub struct Frame {
     /// For each cell, its interfaces with the other cells: every cell it
     /// shares a boundary with or is in contact with, sorted by cell index.
     pub interfaces: Vec<Vec<Interface>>,
+    /// Every bead's contact load, in storage order: what the maps at bead
+    /// resolution spread.
+    pub beads: Vec<stress::BeadLoad>,
 }
 
 /// The interface of a cell with one other cell: how long it is and how much
@@ -197,6 +218,7 @@ pub fn measure(tissue: &Tissue, model: &Model, coverage_resolution: f64) -> Fram
                 contacts: per_cell[c].0.len() as u32,
                 contact_force: tissue.contact[r].iter().map(|f| f.length()).sum(),
                 can_divide: cell.can_divide,
+                stress: stress::of_cell(tissue, c),
             }
         })
         .collect();
@@ -235,6 +257,7 @@ pub fn measure(tissue: &Tissue, model: &Model, coverage_resolution: f64) -> Fram
         max_bond,
         sides: side_lists,
         interfaces,
+        beads: stress::bead_loads(tissue, |p| dom.wrap(p)),
     }
 }
 

@@ -37,6 +37,9 @@
 //! | `log/cells/neighbours` | u32 | n (sides) |
 //! | `log/cells/contacts` | u32 | n (bead within `r_c`) |
 //! | `log/cells/contact_force` | f64 | n |
+//! | `log/cells/stress` | f64 | n × 3: `[σ_xx, σ_xy, σ_yy]` |
+//! | `log/cells/stress_pressure` | f64 | n |
+//! | `log/cells/stress_shear` | f64 | n |
 //! | `log/time` | f64 | 1 |
 //! | `log/coverage` | f64 | 1 |
 //!
@@ -295,6 +298,15 @@ impl Trajectory {
         f.write_scalars("log/cells/contacts", c.contacts.iter().copied())
             .map_err(|e| err(&e))?;
         f.write_scalars("log/cells/contact_force", c.contact_force.iter().copied())
+            .map_err(|e| err(&e))?;
+        f.write_arrays("log/cells/stress", c.stress.iter().copied())
+            .map_err(|e| err(&e))?;
+        f.write_scalars(
+            "log/cells/stress_pressure",
+            c.stress_pressure.iter().copied(),
+        )
+        .map_err(|e| err(&e))?;
+        f.write_scalars("log/cells/stress_shear", c.stress_shear.iter().copied())
             .map_err(|e| err(&e))?;
         // Scalars.
         f.write_scalars("log/time", [rec.time])
@@ -555,6 +567,9 @@ mod tests {
             ("log/cells/neighbours", U32, nc, 1),
             ("log/cells/contacts", U32, nc, 1),
             ("log/cells/contact_force", F64, nc, 1),
+            ("log/cells/stress", F64, nc, 3),
+            ("log/cells/stress_pressure", F64, nc, 1),
+            ("log/cells/stress_shear", F64, nc, 1),
             ("log/time", F64, 1, 1),
             ("log/coverage", F64, 1, 1),
         ]

@@ -84,7 +84,7 @@ pub enum Rows {
 /// The chunks of every frame cedem writes, in the order it writes them (the
 /// table of [`crate::output::gsd`]): name, GSD data type code
 /// (1 = u8, 3 = u32, 4 = u64, 8 = i64, 9 = f32, 10 = f64), rows, columns.
-pub const LAYOUT: [(&str, u8, Rows, u32); 28] = [
+pub const LAYOUT: [(&str, u8, Rows, u32); 31] = [
     ("configuration/step", 4, Rows::Fixed(1), 1),
     ("configuration/dimensions", 1, Rows::Fixed(1), 1),
     ("configuration/box", 9, Rows::Fixed(6), 1),
@@ -111,13 +111,21 @@ pub const LAYOUT: [(&str, u8, Rows, u32); 28] = [
     ("log/cells/neighbours", 3, Rows::Cells, 1),
     ("log/cells/contacts", 3, Rows::Cells, 1),
     ("log/cells/contact_force", 10, Rows::Cells, 1),
+    ("log/cells/stress", 10, Rows::Cells, 3),
+    ("log/cells/stress_pressure", 10, Rows::Cells, 1),
+    ("log/cells/stress_shear", 10, Rows::Cells, 1),
     ("log/time", 10, Rows::Fixed(1), 1),
     ("log/coverage", 10, Rows::Fixed(1), 1),
 ];
 
 /// Chunks of [`LAYOUT`] that files written before they existed lack: such
 /// a frame is whole without them (its readers fill them in).
-pub const OPTIONAL: [&str; 1] = ["log/cells/contacts"];
+pub const OPTIONAL: [&str; 4] = [
+    "log/cells/contacts",
+    "log/cells/stress",
+    "log/cells/stress_pressure",
+    "log/cells/stress_shear",
+];
 
 /// Whether the index entries of one frame (`chunk(name)`: its data type
 /// code, rows and columns) hold every chunk of [`LAYOUT`] with its type and

@@ -50,6 +50,13 @@ pub struct CellColumns {
     pub contacts: Vec<u32>,
     /// `log/cells/contact_force` [force].
     pub contact_force: Vec<f64>,
+    /// `log/cells/stress`: `[σ_xx, σ_xy, σ_yy]` from the contact forces
+    /// [force/length] (`measure::stress`; NaN in files written before it).
+    pub stress: Vec<[f64; 3]>,
+    /// `log/cells/stress_pressure`: `−tr σ / 2` [force/length].
+    pub stress_pressure: Vec<f64>,
+    /// `log/cells/stress_shear`: the largest shear stress [force/length].
+    pub stress_shear: Vec<f64>,
 }
 
 impl CellColumns {
@@ -188,6 +195,9 @@ impl FrameRecord {
                 neighbours: cm.iter().map(|c| c.neighbours).collect(),
                 contacts: cm.iter().map(|c| c.contacts).collect(),
                 contact_force: cm.iter().map(|c| c.contact_force).collect(),
+                stress: cm.iter().map(|c| c.stress).collect(),
+                stress_pressure: cm.iter().map(|c| c.stress_pressure()).collect(),
+                stress_shear: cm.iter().map(|c| c.stress_shear()).collect(),
             },
         })
     }
@@ -242,9 +252,28 @@ impl FrameRecord {
                 neighbours: r.scalars("log/cells/neighbours")?,
                 contacts: Vec::new(),
                 contact_force: r.scalars("log/cells/contact_force")?,
+                ..CellColumns::default()
             },
             ..FrameRecord::default()
         };
+        // Files written before the cells' stress was measured: NaN.
+        let nc = rec.cells.id.len();
+        let stress = |name: &str| gsd.find(frame, name).is_some();
+        rec.cells.stress = if stress("log/cells/stress") {
+            r.arrays("log/cells/stress")?
+        } else {
+            vec![[f64::NAN; 3]; nc]
+        };
+        for (name, column) in [
+            ("log/cells/stress_pressure", &mut rec.cells.stress_pressure),
+            ("log/cells/stress_shear", &mut rec.cells.stress_shear),
+        ] {
+            *column = if stress(name) {
+                r.scalars(name)?
+            } else {
+                vec![f64::NAN; nc]
+            };
+        }
         // Files written before sides were measured hold the contact count
         // under `neighbours`, and no `contacts`.
         rec.cells.contacts = if gsd.find(frame, "log/cells/contacts").is_some() {
@@ -313,6 +342,9 @@ impl FrameRecord {
             ("neighbours", c.neighbours.len()),
             ("contacts", c.contacts.len()),
             ("contact_force", c.contact_force.len()),
+            ("stress", c.stress.len()),
+            ("stress_pressure", c.stress_pressure.len()),
+            ("stress_shear", c.stress_shear.len()),
         ];
         for (name, len) in per_cell {
             if len != nc {

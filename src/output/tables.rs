@@ -73,12 +73,12 @@ pub fn timeseries_row(frame: &Frame, divisions: u64) -> String {
 /// `cells.csv`: one row per cell of the frame.
 pub fn cells_csv(frame: &Frame, model: &Model) -> String {
     let mut s = String::from(
-        "id,type,generation,parent,lineage,age,area,perimeter,circularity,x,y,neighbours,contacts,contact_force,can_divide\n",
+        "id,type,generation,parent,lineage,age,area,perimeter,circularity,x,y,neighbours,contacts,contact_force,can_divide,stress_xx,stress_xy,stress_yy,stress_pressure,stress_shear\n",
     );
     for c in &frame.cells {
         writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             c.id,
             model.types[c.type_id as usize].name,
             c.generation,
@@ -93,7 +93,12 @@ pub fn cells_csv(frame: &Frame, model: &Model) -> String {
             c.neighbours,
             c.contacts,
             c.contact_force,
-            c.can_divide
+            c.can_divide,
+            c.stress[0],
+            c.stress[1],
+            c.stress[2],
+            c.stress_pressure(),
+            c.stress_shear()
         )
         .unwrap();
     }
@@ -104,7 +109,7 @@ pub fn cells_csv(frame: &Frame, model: &Model) -> String {
 pub const CELL_FRAMES_NAME: &str = "cell_frames.csv";
 
 /// Header of `cell_frames.csv`.
-pub const CELL_FRAMES_HEADER: &str = "frame,time,step,id,type,generation,parent,lineage,area,perimeter,centroid_x,centroid_y,circularity,neighbours,contacts,contact_force\n";
+pub const CELL_FRAMES_HEADER: &str = "frame,time,step,id,type,generation,parent,lineage,area,perimeter,centroid_x,centroid_y,circularity,neighbours,contacts,contact_force,stress_xx,stress_xy,stress_yy,stress_pressure,stress_shear\n";
 
 /// The rows of `cell_frames.csv` for GSD frame `k`: one per cell, in the
 /// order of `log/cells/id`, with the trajectory's values (centroids in box
@@ -129,7 +134,7 @@ pub fn cell_frames_rows(k: u64, rec: &FrameRecord) -> String {
         }
         writeln!(
             s,
-            ",{},{},{},{},{},{},{},{},{}",
+            ",{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             c.lineage[i],
             c.area[i],
             c.perimeter[i],
@@ -138,7 +143,12 @@ pub fn cell_frames_rows(k: u64, rec: &FrameRecord) -> String {
             c.circularity[i],
             c.neighbours[i],
             c.contacts[i],
-            c.contact_force[i]
+            c.contact_force[i],
+            c.stress[i][0],
+            c.stress[i][1],
+            c.stress[i][2],
+            c.stress_pressure[i],
+            c.stress_shear[i]
         )
         .unwrap();
     }
@@ -298,6 +308,9 @@ mod tests {
                 neighbours: vec![1, 0],
                 contacts: vec![2, 1],
                 contact_force: vec![12.0, 0.0],
+                stress: vec![[-2.0, 0.5, -1.0], [0.0; 3]],
+                stress_pressure: vec![1.5, 0.0],
+                stress_shear: vec![0.75, 0.0],
             },
             ..FrameRecord::default()
         }
@@ -308,8 +321,8 @@ mod tests {
         let rows = cell_frames_rows(4, &record());
         assert_eq!(
             rows,
-            "4,0.125,20,3,soft,0,,3,2.5,6,-1.5,2,0.87,1,2,12\n\
-             4,0.125,20,8,stiff,2,3,3,0.3333333333333333,4.25,0.1,-5.75,0.5,0,1,0\n"
+            "4,0.125,20,3,soft,0,,3,2.5,6,-1.5,2,0.87,1,2,12,-2,0.5,-1,1.5,0.75\n\
+             4,0.125,20,8,stiff,2,3,3,0.3333333333333333,4.25,0.1,-5.75,0.5,0,1,0,0,0,0,0,0\n"
         );
         let cols = CELL_FRAMES_HEADER.trim_end().split(',').count();
         for line in rows.lines() {

@@ -18,7 +18,9 @@
 //!   (counter-clockwise), cells in the order of `log/cells/id`.
 //! - Cell data: `id`, `parent` (−1: none), `lineage` (Int64); `type`
 //!   (type index), `generation`, `neighbours` (sides), `contacts` (Int32); `area`, `perimeter`,
-//!   `circularity`, `contact_force` (Float64). `type` is the active scalar.
+//!   `circularity`, `contact_force` (Float64), `stress` (Float64 × 9, the
+//!   3 × 3 tensor row by row), `stress_pressure`, `stress_shear` (Float64).
+//!   `type` is the active scalar.
 //! - Point data: `velocity` and `contact_force` (Float64, 3 components,
 //!   z = 0; `velocity` is the active vector), `cell_id` (Int64).
 //! - Field data: `TimeValue` (the frame's time, which ParaView reads as the
@@ -96,6 +98,13 @@ fn vec3(v: &[[f64; 2]]) -> Vec<f64> {
     v.iter().flat_map(|a| [a[0], a[1], 0.0]).collect()
 }
 
+/// A symmetric 2D tensor `[xx, xy, yy]` per cell as VTK's 3 × 3, row by row.
+fn tensor9(v: &[[f64; 3]]) -> Vec<f64> {
+    v.iter()
+        .flat_map(|s| [s[0], s[1], 0.0, s[1], s[2], 0.0, 0.0, 0.0, 0.0])
+        .collect()
+}
+
 /// The frame as a `vtkio` PolyData data set.
 pub fn polydata(rec: &FrameRecord, domain: &Domain) -> Result<Vtk, String> {
     rec.check()?;
@@ -121,6 +130,11 @@ pub fn polydata(rec: &FrameRecord, domain: &Domain) -> Result<Vtk, String> {
         Attribute::DataArray(DataArray::new("neighbours", 1).with_data(int32(&c.neighbours))),
         Attribute::DataArray(DataArray::new("contacts", 1).with_data(int32(&c.contacts))),
         Attribute::DataArray(DataArray::new("contact_force", 1).with_data(c.contact_force.clone())),
+        Attribute::DataArray(DataArray::new("stress", 9).with_data(tensor9(&c.stress))),
+        Attribute::DataArray(
+            DataArray::new("stress_pressure", 1).with_data(c.stress_pressure.clone()),
+        ),
+        Attribute::DataArray(DataArray::new("stress_shear", 1).with_data(c.stress_shear.clone())),
     ];
     let point = vec![
         Attribute::DataArray(DataArray::vectors("velocity").with_data(vec3(&rec.velocity))),
@@ -459,6 +473,17 @@ mod tests {
         assert_eq!(i32s("contacts"), [0, 0]);
         let fc: f64 = (0..10).map(|b| t.contact[b].length()).sum();
         assert_eq!(f64s("contact_force")[0], fc);
+        let st = f64s("stress");
+        assert_eq!(st.len(), 18);
+        for (k, s) in rec.cells.stress.iter().enumerate() {
+            assert!(s[0] != 0.0, "the test tissue has contact forces");
+            assert_eq!(
+                st[9 * k..9 * k + 9],
+                [s[0], s[1], 0.0, s[1], s[2], 0.0, 0.0, 0.0, 0.0]
+            );
+        }
+        assert_eq!(f64s("stress_pressure"), rec.cells.stress_pressure);
+        assert_eq!(f64s("stress_shear"), rec.cells.stress_shear);
 
         // Point data.
         let pd = &p.data.point;

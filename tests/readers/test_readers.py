@@ -46,6 +46,9 @@ CELL_ARRAYS = [
     "cells/neighbours",
     "cells/contacts",
     "cells/contact_force",
+    "cells/stress",
+    "cells/stress_pressure",
+    "cells/stress_shear",
 ]
 BEAD_ARRAYS = ["particles/cell_id", "particles/velocity", "particles/contact_force"]
 CELL_FRAMES_COLUMNS = [
@@ -65,6 +68,11 @@ CELL_FRAMES_COLUMNS = [
     "neighbours",
     "contacts",
     "contact_force",
+    "stress_xx",
+    "stress_xy",
+    "stress_yy",
+    "stress_pressure",
+    "stress_shear",
 ]
 
 
@@ -136,6 +144,15 @@ def test_gsd_last_frame_matches_cells_csv(run, frames):
     np.testing.assert_allclose(cells["contact_force"], log["cells/contact_force"], rtol=1e-12)
     assert list(cells["neighbours"]) == list(log["cells/neighbours"])
     assert list(cells["contacts"]) == list(log["cells/contacts"])
+    for k, c in enumerate(["stress_xx", "stress_xy", "stress_yy"]):
+        np.testing.assert_allclose(cells[c], log["cells/stress"][:, k], rtol=1e-12)
+    np.testing.assert_allclose(cells["stress_pressure"], log["cells/stress_pressure"], rtol=1e-12)
+    np.testing.assert_allclose(cells["stress_shear"], log["cells/stress_shear"], rtol=1e-12)
+    # Pressure and shear of the tensor; cells in contact are pressed.
+    s = log["cells/stress"]
+    np.testing.assert_allclose(log["cells/stress_pressure"], -0.5 * (s[:, 0] + s[:, 2]), rtol=1e-12)
+    np.testing.assert_allclose(log["cells/stress_shear"], np.hypot(0.5 * (s[:, 0] - s[:, 2]), s[:, 1]), rtol=1e-12)
+    assert np.any(log["cells/stress_pressure"] > 0)
     # cells.csv holds centroids in [0, L); the trajectory centred on 0.
     lx, ly = last.configuration.box[:2]
     np.testing.assert_allclose(cells["x"] - lx / 2, log["cells/centroid"][:, 0], atol=1e-9)
@@ -191,8 +208,13 @@ def test_vtp_every_frame_equals_the_trajectory(run, frames):
         assert np.array_equal(cell("lineage"), log["cells/lineage"].astype(np.int64))
         assert np.array_equal(cell("neighbours"), log["cells/neighbours"])
         assert np.array_equal(cell("contacts"), log["cells/contacts"])
-        for name in ["area", "perimeter", "circularity", "contact_force"]:
+        for name in ["area", "perimeter", "circularity", "contact_force", "stress_pressure", "stress_shear"]:
             assert np.array_equal(cell(name), log[f"cells/{name}"]), f"{path.name}: {name}"
+        st = cell("stress").reshape(nc, 3, 3)
+        s = log["cells/stress"]
+        assert np.array_equal(st[:, 0, 0], s[:, 0]) and np.array_equal(st[:, 1, 1], s[:, 2])
+        assert np.array_equal(st[:, 0, 1], s[:, 1]) and np.array_equal(st[:, 1, 0], s[:, 1])
+        assert np.all(st[:, 2, :] == 0) and np.all(st[:, :, 2] == 0)
         assert cd.GetScalars().GetName() == "type"
 
         def point(name):
@@ -269,6 +291,9 @@ def test_cell_frames_csv_in_one_call(run, frames):
         np.testing.assert_allclose(g["centroid_x"], log["cells/centroid"][:, 0], rtol=1e-12)
         np.testing.assert_allclose(g["centroid_y"], log["cells/centroid"][:, 1], rtol=1e-12)
         np.testing.assert_allclose(g["contact_force"], log["cells/contact_force"], rtol=1e-12)
+        for j, c in enumerate(["stress_xx", "stress_xy", "stress_yy"]):
+            np.testing.assert_allclose(g[c], log["cells/stress"][:, j], rtol=1e-12)
+        np.testing.assert_allclose(g["stress_pressure"], log["cells/stress_pressure"], rtol=1e-12)
         assert list(g["type"]) == [f.particles.types[t] for t in log["cells/type_id"]]
         parent = g["parent"].fillna(-1).astype(np.int64)
         assert np.array_equal(parent, log["cells/parent"])
