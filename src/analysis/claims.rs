@@ -265,6 +265,13 @@ pub fn claim2(m: Measured) -> Claim {
         ),
         &[("stiff", map_st), ("soft", map_so)],
     );
+    // The cells' stress and the maps at bead resolution (notes only).
+    let bin = maps::default_bin(m.a_div());
+    let stress =
+        super::fields::StressReading::of(m.frame, m.model, (st, so), bin, maps::FORCE_MAP_SIGMA);
+    for (name, text, values) in stress.notes(num) {
+        p.note(name, text, &values);
+    }
     let loads = super::interfaces::by_type_pair(m.frame);
     if !loads.is_empty() {
         let name = |t: u16| m.model.types[t as usize].name.as_str();
