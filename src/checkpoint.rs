@@ -44,6 +44,8 @@
 //! u64 list rebuilds · u64 list stride · u64 R · R×[f64;2] list reference positions
 //! u64 frames · u64 step of the last frame · opt f64 confluence time
 //! str timeseries.csv (header and one row per frame)
+//! (format 2) u64 K · K× str user column name
+//!              · C× { f64 pressure factor · f64 stiffness factor · K×f64 user values }
 //! u64 Tissue::checksum() of the saved state
 //! ```
 //!
@@ -69,7 +71,7 @@ use std::path::Path;
 /// First bytes of every checkpoint file.
 pub const MAGIC: [u8; 8] = *b"CEDEMCKP";
 /// The format version this cedem writes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// The oldest format version this cedem reads.
 pub const OLDEST_READABLE: u32 = 1;
 /// The checkpoint of a run, in its output directory.
@@ -437,6 +439,15 @@ pub fn encode(
     o.u64(schedule.last_frame_step);
     o.opt_f64(schedule.confluence_time);
     o.str(timeseries);
+    o.u64(t.user_names.len() as u64);
+    for name in &t.user_names {
+        o.str(name);
+    }
+    for c in &t.cells {
+        o.f64(c.pressure_factor);
+        o.f64(c.stiffness_factor);
+        c.user.iter().for_each(|&v| o.f64(v));
+    }
     o.u64(t.checksum());
     Ok(seal(FORMAT_VERSION, &o.0))
 }
@@ -539,7 +550,7 @@ impl<'a> In<'a> {
 /// the state (rings, types, ids, the schedule, the state checksum). Never
 /// panics and never allocates more than the input justifies.
 pub fn decode(bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
-    let (_version, payload) = unseal(bytes)?;
+    let (version, payload) = unseal(bytes)?;
     let mut r = In { b: payload, at: 0 };
     let written_by = r.str("the cedem version")?.to_string();
     let code = r.u8("the status")?;
@@ -594,6 +605,9 @@ pub fn decode(bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
             lineage: r.u64("a lineage")?,
             can_divide: r.flag("can_divide")?,
             collapsed_since: r.opt_f64("collapsed_since")?,
+            pressure_factor: 1.0,
+            stiffness_factor: 1.0,
+            user: Vec::new(),
         };
         if cell.type_id as usize >= model.types.len() {
             return corrupt(format!("cell {} has type {}", cell.id, cell.type_id));
@@ -651,6 +665,20 @@ pub fn decode(bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
     {
         return corrupt("the time series does not hold its header and one row per frame");
     }
+    let mut user_names = Vec::new();
+    if version >= 2 {
+        let k = r.count(9, "the user column count")?;
+        for _ in 0..k {
+            user_names.push(r.str("a user column name")?.to_string());
+        }
+        for cell in &mut cells {
+            cell.pressure_factor = r.finite("a pressure factor")?;
+            cell.stiffness_factor = r.finite("a stiffness factor")?;
+            cell.user = (0..k)
+                .map(|_| r.f64("a user value"))
+                .collect::<Field<_>>()?;
+        }
+    }
     let sum = r.u64("the state checksum")?;
     if r.at != payload.len() {
         return corrupt("bytes left after the last field");
@@ -665,6 +693,7 @@ pub fn decode(bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
         next_id,
         time,
         step,
+        user_names,
         ..Tissue::default()
     };
     tissue.rebuild_topology();

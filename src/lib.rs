@@ -16,6 +16,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod convert;
 pub mod division;
+pub mod edit;
 pub mod export;
 pub mod fetch;
 pub mod figures;

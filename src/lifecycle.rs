@@ -8,7 +8,7 @@ use crate::config::{Death, Division};
 use crate::division;
 use crate::model::Model;
 use crate::orientation;
-use crate::tissue::Tissue;
+use crate::tissue::{Cell, Tissue};
 
 /// What one check did.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -24,14 +24,29 @@ pub struct Events {
 /// Divides every cell that may divide and whose area exceeds its type's
 /// `A_div`, in order of id. Returns the number of divisions and failures.
 pub fn divide(tissue: &mut Tissue, model: &Model, rule: &Division, seed: u64) -> Events {
-    let mut ev = Events::default();
-    let mut due: Vec<(u64, usize)> = (0..tissue.n_cells())
+    let due: Vec<usize> = (0..tissue.n_cells())
         .filter(|&c| {
             let cell = &tissue.cells[c];
             cell.can_divide && tissue.area(c) > model.types[cell.type_id as usize].division_area
         })
-        .map(|c| (tissue.cells[c].id, c))
         .collect();
+    divide_these(tissue, model, rule, seed, &due, None)
+}
+
+/// Divides the cells at indices `due` now, in order of id, whatever their
+/// area: along the line at `angle` [degrees from x] through each centroid,
+/// or, with `None`, at the angle of the scenario's orientation rule. The
+/// daughters (and a bud) copy the mother's type, factors and user columns.
+pub fn divide_these(
+    tissue: &mut Tissue,
+    model: &Model,
+    rule: &Division,
+    seed: u64,
+    due: &[usize],
+    angle: Option<f64>,
+) -> Events {
+    let mut ev = Events::default();
+    let mut due: Vec<(u64, usize)> = due.iter().map(|&c| (tissue.cells[c].id, c)).collect();
     due.sort_unstable();
     let n_b = model.beads_per_cell;
     for (_, c) in due {
@@ -39,13 +54,16 @@ pub fn divide(tissue: &mut Tissue, model: &Model, rule: &Division, seed: u64) ->
         let ring = tissue.ring(c).to_vec();
         let r = tissue.rings[c].start as usize..tissue.rings[c].end as usize;
         let vel = tissue.vel[r].to_vec();
-        let theta = orientation::division_angle(
-            &rule.orientation,
-            mother.generation,
-            &ring,
-            seed,
-            mother.id,
-        );
+        let theta = match angle {
+            Some(a) => a * (std::f64::consts::PI / 180.0),
+            None => orientation::division_angle(
+                &rule.orientation,
+                mother.generation,
+                &ring,
+                seed,
+                mother.id,
+            ),
+        };
         let u = orientation::direction(theta);
         let point = crate::geometry::centroid(&ring);
         // Every ring has N_b beads (restored at division), so a daughter can
@@ -60,26 +78,11 @@ pub fn divide(tissue: &mut Tissue, model: &Model, rule: &Division, seed: u64) ->
             // dividing; the +n daughter is the bud.
             tissue.cells[c].can_divide = false;
             tissue.set_ring(c, &cut.minus.ring, &cut.minus.vel);
-            let bud = tissue.new_cell(
-                mother.type_id,
-                mother.generation + 1,
-                Some(mother.id),
-                Some(mother.lineage),
-            );
+            let bud = daughter(tissue, &mother);
             tissue.push_cell(bud, &cut.plus.ring, &cut.plus.vel);
         } else {
-            let a = tissue.new_cell(
-                mother.type_id,
-                mother.generation + 1,
-                Some(mother.id),
-                Some(mother.lineage),
-            );
-            let b = tissue.new_cell(
-                mother.type_id,
-                mother.generation + 1,
-                Some(mother.id),
-                Some(mother.lineage),
-            );
+            let a = daughter(tissue, &mother);
+            let b = daughter(tissue, &mother);
             tissue.cells[c] = a;
             tissue.set_ring(c, &cut.minus.ring, &cut.minus.vel);
             tissue.push_cell(b, &cut.plus.ring, &cut.plus.vel);
@@ -90,6 +93,21 @@ pub fn divide(tissue: &mut Tissue, model: &Model, rule: &Division, seed: u64) ->
         tissue.rebuild_topology();
     }
     ev
+}
+
+/// A new cell record for a daughter of `mother`: a new id, the next
+/// generation, the mother's type, factors and user columns.
+fn daughter(tissue: &mut Tissue, mother: &Cell) -> Cell {
+    let mut d = tissue.new_cell(
+        mother.type_id,
+        mother.generation + 1,
+        Some(mother.id),
+        Some(mother.lineage),
+    );
+    d.pressure_factor = mother.pressure_factor;
+    d.stiffness_factor = mother.stiffness_factor;
+    d.user.clone_from(&mother.user);
+    d
 }
 
 /// Removes cells whose area has stayed below `death.area` for `death.duration`.

@@ -79,6 +79,87 @@ pub struct Report {
     pub checksum: u64,
 }
 
+/// Code that a run calls at fixed points between its steps: rules written
+/// in Python (`cedem.run(..., rules=[...])`). A rule point falls at the end
+/// of a step, after that step's frame and division check and before its
+/// checkpoint; the step before it records the contact forces, so a rule
+/// reads the state as a frame would.
+pub trait Rules: Send {
+    /// What the run directory records of the rules ([`RULES_FILE`]): a
+    /// resume is refused unless its rules record the same.
+    fn record(&self) -> serde_json::Value;
+    /// Whether some rule is due at the end of step `step`.
+    fn due(&self, step: u64) -> bool;
+    /// Calls the rules due at the end of step `sim.tissue.step`, which may
+    /// change the cells ([`crate::edit`]). An error stops the run with a
+    /// checkpoint of the state as the rules left it.
+    fn call(&mut self, sim: &mut Simulation) -> Result<(), String>;
+}
+
+/// The file of a run directory that records its rules ([`Rules::record`]).
+pub const RULES_FILE: &str = "rules.json";
+
+/// What a step of a run's schedule leaves to do at its end ([`step_to_point`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Point {
+    /// A division check is due.
+    pub check: bool,
+    /// Some rule is due.
+    pub rules: bool,
+}
+
+/// One step of a run's schedule: records the contact forces when
+/// `observed` or when a rule is due at its end (a rule reads them), and
+/// says what is due at its end. The caller reads the state as the interval
+/// ends (a frame), then calls [`act_at_point`].
+pub fn step_to_point(
+    sim: &mut Simulation,
+    observed: bool,
+    rules: Option<&dyn Rules>,
+) -> Result<Point, BlowUp> {
+    let next = sim.tissue.step + 1;
+    let rules_due = rules.is_some_and(|r| r.due(next));
+    let contacts = if observed || rules_due {
+        Contacts::Record
+    } else {
+        Contacts::Skip
+    };
+    let check = sim.advance(contacts)?;
+    Ok(Point {
+        check,
+        rules: rules_due,
+    })
+}
+
+/// What [`act_at_point`] did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Acted {
+    /// The division check's events.
+    pub events: crate::lifecycle::Events,
+    /// Whether the cells changed (the check or the rules).
+    pub changed: bool,
+    /// A rule's error: the run stops.
+    pub rule_error: Option<String>,
+}
+
+/// The end of a step: its division check, then its rules, then the list
+/// and forces of the changed cells ([`Simulation::apply_changes`]).
+pub fn act_at_point(sim: &mut Simulation, point: Point, rules: Option<&mut dyn Rules>) -> Acted {
+    let mut acted = Acted::default();
+    if point.check {
+        acted.events = sim.divide_and_remove();
+    }
+    if point.rules
+        && let Some(r) = rules
+    {
+        // The rules read the new cells' forces, not yet in spatial order.
+        sim.refresh_changes();
+        acted.rule_error = r.call(sim).err();
+    }
+    acted.changed = sim.apply_changes();
+    acted
+}
+
 /// Files that mark a directory as holding a run.
 const RUN_FILES: [&str; 4] = [
     "summary.json",
@@ -117,10 +198,20 @@ impl std::fmt::Display for ResumeError {
 
 /// Runs a validated scenario into `opts.out`.
 pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Report, String> {
+    run_with(scenario, opts, None)
+}
+
+/// [`run`] with rules called at their points ([`Rules`]); the directory
+/// records them in [`RULES_FILE`].
+pub fn run_with(
+    scenario: Scenario,
+    opts: &RunOptions,
+    rules: Option<&mut dyn Rules>,
+) -> Result<Report, String> {
     crate::selfcheck::resolve();
     let pool = pool(opts.threads)?;
     let threads = pool.current_num_threads();
-    pool.install(|| run_in_pool(scenario, opts, threads))
+    pool.install(|| run_in_pool(scenario, opts, threads, rules))
 }
 
 /// Continues the run in `opts.out` from its checkpoint (`cedem resume`):
@@ -130,10 +221,75 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Report, String> {
 /// run only rewrites the final outputs. `opts.force` and `opts.vtk` are
 /// ignored: the VTK series goes on if the run has one.
 pub fn resume(opts: &RunOptions) -> Result<Report, ResumeError> {
+    resume_with(opts, None)
+}
+
+/// [`resume`] with rules: refused unless they are the rules the run
+/// recorded ([`RULES_FILE`]), and without rules when it recorded some.
+pub fn resume_with(
+    opts: &RunOptions,
+    rules: Option<&mut dyn Rules>,
+) -> Result<Report, ResumeError> {
     crate::selfcheck::resolve();
     let pool = pool(opts.threads).map_err(ResumeError::Failed)?;
     let threads = pool.current_num_threads();
-    pool.install(|| resume_in_pool(opts, threads))
+    pool.install(|| resume_in_pool(opts, threads, rules))
+}
+
+/// Refuses a resume whose rules are not those `dir` recorded.
+fn check_rules(dir: &Path, rules: Option<&dyn Rules>) -> Result<(), String> {
+    let path = dir.join(RULES_FILE);
+    let recorded = match std::fs::read_to_string(&path) {
+        Ok(text) => Some(
+            serde_json::from_str::<serde_json::Value>(&text)
+                .map_err(|e| format!("cannot read {}: {e}", path.display()))?,
+        ),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(format!("cannot read {}: {e}", path.display())),
+    };
+    let names = |v: &serde_json::Value| {
+        let list = v.as_array().map(|a| {
+            a.iter()
+                .map(|r| format!("{} (every {})", r["name"], r["every"]))
+                .collect::<Vec<_>>()
+        });
+        list.unwrap_or_default().join(", ")
+    };
+    let given = rules.map(|r| r.record());
+    let key = |v: &serde_json::Value| {
+        let list = v.as_array().map(|a| {
+            a.iter()
+                .map(|r| (r["name"].clone(), r["every"].clone()))
+                .collect::<Vec<_>>()
+        });
+        list.unwrap_or_default()
+    };
+    match (recorded, given) {
+        (None, None) => Ok(()),
+        (Some(r), None) => Err(format!(
+            "{} was run with rules written in Python: {}. `cedem resume` cannot run them; \
+             continue it from Python with the same rules: \
+             `cedem.resume(\"{}\", rules=[...])` ({} lists them)",
+            dir.display(),
+            names(&r),
+            dir.display(),
+            path.display()
+        )),
+        (None, Some(g)) => Err(format!(
+            "{} was run without rules, and this resume gives {}: a resumed run keeps its \
+             biology; resume it without rules, or start a new run with them",
+            dir.display(),
+            names(&g)
+        )),
+        (Some(r), Some(g)) if key(&r) != key(&g) => Err(format!(
+            "{} was run with the rules {}, and this resume gives {}: a resumed run keeps its \
+             biology; give the same rules in the same order",
+            dir.display(),
+            names(&r),
+            names(&g)
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// A pool of `threads` workers (0 = one per core), with an error for people.
@@ -181,7 +337,12 @@ fn prepare_dir(out: &Path, force: bool) -> Result<DirLock, String> {
     Ok(held)
 }
 
-fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<Report, String> {
+fn run_in_pool(
+    scenario: Scenario,
+    opts: &RunOptions,
+    threads: usize,
+    rules: Option<&mut dyn Rules>,
+) -> Result<Report, String> {
     // Build the initial state before touching the disk: a scenario that
     // cannot start writes nothing.
     let sim = Simulation::new(scenario.clone())
@@ -193,6 +354,16 @@ fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<
         &out.join("scenario.toml"),
         tables::scenario_toml(&scenario)?.as_bytes(),
     )?;
+    let rules_file = out.join(RULES_FILE);
+    match &rules {
+        Some(r) => {
+            let text = serde_json::to_string_pretty(&r.record()).expect("JSON of plain values");
+            tables::write_atomic(&rules_file, (text + "\n").as_bytes())?;
+        }
+        None if rules_file.exists() => std::fs::remove_file(&rules_file)
+            .map_err(|e| format!("cannot remove {}: {e}", rules_file.display()))?,
+        None => {}
+    }
     let traj = Trajectory::create(&out.join("trajectory.gsd"), &sim.model)?;
     let series = tables::timeseries_header(&sim.model);
     let cell_frames = CellFrames::create(&out.join(tables::CELL_FRAMES_NAME))?;
@@ -203,6 +374,7 @@ fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<
     };
     let per_frame = PerFrame { cell_frames, vtk };
     let mut s = RunInProgress::new(opts, sim, traj, series, per_frame, Schedule::default());
+    s.rules = rules;
     s.record()?;
     s.schedule.frames = 1;
     s.schedule.last_frame_step = 0;
@@ -226,7 +398,11 @@ fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<
     s.finish(ran, threads, None)
 }
 
-fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeError> {
+fn resume_in_pool(
+    opts: &RunOptions,
+    threads: usize,
+    rules: Option<&mut dyn Rules>,
+) -> Result<Report, ResumeError> {
     let dir = &opts.out;
     let refused = ResumeError::Refused;
     if !dir.is_dir() {
@@ -263,6 +439,7 @@ fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeErr
         );
     }
     check_scenario_file(dir, &ck.scenario)?;
+    check_rules(dir, rules.as_deref()).map_err(refused)?;
     let (sim, status, schedule, series) = ck.into_parts();
     let traj_path = dir.join("trajectory.gsd");
     checkpoint::trajectory::truncate(&traj_path, schedule.frames, schedule.last_frame_step)
@@ -274,6 +451,7 @@ fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeErr
     let traj = Trajectory::open_append(&traj_path).map_err(refused)?;
     let resumed_from = sim.tissue.step;
     let mut s = RunInProgress::new(opts, sim, traj, series, per_frame, schedule);
+    s.rules = rules;
     s.last_checkpoint = Some((s.sim.tissue.step, s.sim.tissue.time));
     let ran = match status {
         Status::Running | Status::Interrupted => s.drive().map_err(ResumeError::Failed)?,
@@ -424,8 +602,12 @@ impl Ran {
 }
 
 /// One run in progress: the simulation and what the outputs need.
-struct RunInProgress<'a> {
+struct RunInProgress<'a, 'r> {
     opts: &'a RunOptions,
+    /// The rules called at their points ([`Rules`]).
+    rules: Option<&'r mut dyn Rules>,
+    /// The error of a rule that stopped the run.
+    rule_error: Option<String>,
     sim: Simulation,
     /// `None` once a write failed: the file is never touched again.
     traj: Option<Trajectory>,
@@ -441,7 +623,7 @@ struct RunInProgress<'a> {
     last_checkpoint: Option<(u64, f64)>,
 }
 
-impl<'a> RunInProgress<'a> {
+impl<'a, 'r> RunInProgress<'a, 'r> {
     fn new(
         opts: &'a RunOptions,
         sim: Simulation,
@@ -452,6 +634,8 @@ impl<'a> RunInProgress<'a> {
     ) -> Self {
         RunInProgress {
             opts,
+            rules: None,
+            rule_error: None,
             sim,
             traj: Some(traj),
             series,
@@ -612,14 +796,10 @@ impl<'a> RunInProgress<'a> {
                 || next.is_multiple_of(per_output)
                 || per_checkpoint.is_some_and(|k| next.is_multiple_of(k))
                 || next >= total;
-            let contacts = if observed {
-                Contacts::Record
-            } else {
-                Contacts::Skip
-            };
             let beads = self.sim.tissue.n_beads() as f64;
-            let check_due = match self.sim.advance(contacts) {
-                Ok(due) => due,
+            let rules = self.rules.as_deref().map(|r| r as &dyn Rules);
+            let point = match step_to_point(&mut self.sim, observed, rules) {
+                Ok(point) => point,
                 Err(b) => {
                     outcome = Outcome::BlewUp(b);
                     break;
@@ -654,10 +834,16 @@ impl<'a> RunInProgress<'a> {
             // before its checkpoint, which a resume continues from. A run
             // ends as its last interval ends: a check due at its last step
             // is left to what comes after.
-            if check_due && step < total {
-                let ev = self.sim.division_check();
-                if step == self.schedule.last_frame_step && (ev.divisions > 0 || ev.deaths > 0) {
+            if step < total {
+                let rules = self.rules.as_deref_mut().map(|r| r as &mut dyn Rules);
+                let acted = act_at_point(&mut self.sim, point, rules);
+                if step == self.schedule.last_frame_step && acted.changed {
                     self.checked_after_frame = true;
+                }
+                if let Some(e) = acted.rule_error {
+                    self.rule_error = Some(e);
+                    outcome = Outcome::Interrupted;
+                    break;
                 }
             }
             if let Some(k) = per_checkpoint
@@ -784,7 +970,7 @@ impl<'a> RunInProgress<'a> {
         let scenario = &sim.scenario;
         tables::write_atomic(
             &out.join("cells.csv"),
-            tables::cells_csv(&frame, &sim.model).as_bytes(),
+            tables::cells_csv(&frame, &sim.model, &sim.tissue).as_bytes(),
         )?;
         render_png(
             &out.join("final.png"),
@@ -796,6 +982,17 @@ impl<'a> RunInProgress<'a> {
         let (status, message) = match &ran.outcome {
             Outcome::Completed => ("completed", None),
             Outcome::Confluent => ("confluent", None),
+            Outcome::Interrupted if self.rule_error.is_some() => (
+                "rule_failed",
+                Some(format!(
+                    "a rule failed at t = {:.6} (step {}): {}; the outputs hold the state as \
+                     the rules left it; continue with `cedem.resume(\"{}\", rules=[...])`",
+                    sim.tissue.time,
+                    sim.tissue.step,
+                    self.rule_error.as_deref().unwrap_or(""),
+                    out.display()
+                )),
+            ),
             Outcome::Interrupted => (
                 "interrupted",
                 Some(format!(

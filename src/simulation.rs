@@ -77,6 +77,12 @@ pub struct Simulation {
     /// [`Kicks::Done`] when its force loop also did the next opening kick
     /// (`tissue.vel` holds the next half-step velocities).
     owed: Kicks,
+    /// The cell count before the first change of the cells (a division, a
+    /// death, a rule's edit) not yet put in order ([`Simulation::apply_changes`]).
+    pub(crate) changed_from: Option<usize>,
+    /// Whether the forces and the list are those of the changed cells
+    /// ([`Simulation::refresh_changes`]) with no edit since.
+    pub(crate) refreshed: bool,
 }
 
 /// Number of steps of `dt` in `interval` (at least 1).
@@ -121,6 +127,8 @@ impl Simulation {
             // `refresh`.
             contacts_at: tissue_step,
             owed: Kicks::Opening,
+            changed_from: None,
+            refreshed: false,
         }
     }
 
@@ -397,6 +405,15 @@ impl Simulation {
 
     /// Divides and removes cells as due; rebuilds the list if anything changed.
     pub fn division_check(&mut self) -> Events {
+        let ev = self.divide_and_remove();
+        self.apply_changes();
+        ev
+    }
+
+    /// The divisions and deaths of a division check, without the list and
+    /// forces of the new cells: [`Simulation::apply_changes`] (or
+    /// [`Simulation::refresh_changes`] to read them first) follows.
+    pub fn divide_and_remove(&mut self) -> Events {
         // The new rings' beads take their velocities from the step's end.
         self.settle();
         let seed = self.scenario.run.seed;
@@ -408,17 +425,48 @@ impl Simulation {
         self.stats.failed_divisions += ev.failed;
         self.stats.deaths += ev.deaths;
         if ev.divisions > 0 || ev.deaths > 0 {
-            // Keep beads in spatial order as the tissue grows: re-sort each
-            // time the cell count passes a power of 1.1. The rule depends on
-            // the state only, so a resumed run sorts at the same checks.
-            let bucket = |n: usize| ((n.max(1) as f64).ln() / 1.1f64.ln()).floor() as i64;
-            if bucket(before) != bucket(self.tissue.n_cells()) {
-                let order = self.tissue.spatial_order(1.0);
-                self.tissue.reorder_cells(&order);
-            }
-            self.refresh();
+            self.changed(before);
         }
         ev
+    }
+
+    /// Notes a change of the cells, made from a state of `before` cells.
+    pub(crate) fn changed(&mut self, before: usize) {
+        self.changed_from.get_or_insert(before);
+        self.refreshed = false;
+    }
+
+    /// Gives the changed cells their list and forces (and contact forces)
+    /// for reading, without putting them in order: the state that
+    /// [`Simulation::apply_changes`] then completes.
+    pub fn refresh_changes(&mut self) {
+        if self.changed_from.is_some() && !self.refreshed {
+            self.refresh();
+            self.refreshed = true;
+        }
+    }
+
+    /// After changes of the cells (divisions, deaths, edits): keeps the beads
+    /// in spatial order as the tissue grows, rebuilds the list and
+    /// recomputes the forces. Returns whether anything had changed.
+    pub fn apply_changes(&mut self) -> bool {
+        let Some(before) = self.changed_from.take() else {
+            return false;
+        };
+        // Re-sort each time the cell count passes a power of 1.1. The rule
+        // depends on the state only, so a resumed run sorts at the same
+        // checks.
+        let bucket = |n: usize| ((n.max(1) as f64).ln() / 1.1f64.ln()).floor() as i64;
+        let sort = bucket(before) != bucket(self.tissue.n_cells());
+        if sort {
+            let order = self.tissue.spatial_order(1.0);
+            self.tissue.reorder_cells(&order);
+        }
+        if sort || !self.refreshed {
+            self.refresh();
+        }
+        self.refreshed = false;
+        true
     }
 
     fn blow_up(&self, displacement: f64) -> BlowUp {

@@ -29,6 +29,15 @@ pub struct Cell {
     pub can_divide: bool,
     /// Since when the area has stayed below the death threshold.
     pub collapsed_since: Option<f64>,
+    /// Factor of the type's growth pressure `P` (1 by default; set by rules,
+    /// copied to daughters): the cell pushes with `factor · P · law`.
+    pub pressure_factor: f64,
+    /// Factor of the type's bond stiffness `K` (1 by default; set by rules,
+    /// copied to daughters).
+    pub stiffness_factor: f64,
+    /// The cell's values of the user columns ([`Tissue::user_names`]), in
+    /// their order; copied to daughters.
+    pub user: Vec<f64>,
 }
 
 /// The tissue: bead arrays and cells.
@@ -59,6 +68,9 @@ pub struct Tissue {
     /// by the growth law ([`crate::growth::set_pressures`]) before every
     /// force evaluation. Not saved: it is a function of the state.
     pub pressure: Vec<f64>,
+    /// Names of the per-cell user columns (float64, written by rules; each
+    /// cell's values in [`Cell::user`]).
+    pub user_names: Vec<String>,
     /// Next unused cell id.
     pub next_id: u64,
     /// Simulated time.
@@ -144,6 +156,9 @@ impl Tissue {
             lineage: lineage.unwrap_or(id),
             can_divide: true,
             collapsed_since: None,
+            pressure_factor: 1.0,
+            stiffness_factor: 1.0,
+            user: vec![f64::NAN; self.user_names.len()],
         }
     }
 
@@ -290,7 +305,10 @@ impl Tissue {
     }
 
     /// A checksum of the full bead state (bits of positions and velocities,
-    /// cell records), to compare runs bit for bit.
+    /// cell records: id, type, generation, and the pressure and stiffness
+    /// factors where either is not 1), to compare runs bit for bit. The
+    /// rules' memory (`collapsed_since`, the user columns) and `can_divide`
+    /// are not in it.
     pub fn checksum(&self) -> u64 {
         let mut h = crate::random::Hasher::new(0x5eed);
         for (p, v) in self.pos.iter().zip(&self.vel) {
@@ -303,6 +321,12 @@ impl Tissue {
             h.write(c.id);
             h.write(c.type_id as u64);
             h.write(c.generation as u64);
+            // Only where a rule set them: the checksums of runs without
+            // factors stay what they were.
+            if c.pressure_factor != 1.0 || c.stiffness_factor != 1.0 {
+                h.write(c.pressure_factor.to_bits());
+                h.write(c.stiffness_factor.to_bits());
+            }
         }
         h.finish()
     }

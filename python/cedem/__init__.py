@@ -35,20 +35,49 @@ Many runs, on this machine or on a Dask cluster::
 See ``docs/python.md`` for the whole interface and ``docs/ensembles.md`` for sweeps.
 """
 
+import hashlib
+import inspect
 import json
 import os
+import warnings
 
 import numpy as np
 
-from ._cedem import BlowUp, Simulation, Trajectory, __version__
+from ._cedem import BlowUp, CellData, Simulation, Trajectory, __version__
+from ._cedem import resume as _resume
+from ._cedem import run_with_rules as _run_with_rules
 from ._cedem import Sweep as _Sweep
 from ._cedem import run as _run
 from ._cedem import sweep_run as _sweep_run
 
-__all__ = ["BlowUp", "Frame", "Run", "Simulation", "load", "run", "sweep", "__version__"]
+__all__ = ["BlowUp", "CellData", "Frame", "Run", "Simulation", "load", "resume", "run", "sweep", "__version__"]
 
 
-def run(path, out, overrides=None, seed=None, threads=0, force=False):
+def _rules(rules):
+    """The rules of :func:`run` / :func:`resume` as ``(fn, every, name)``
+    triples, and what ``rules.json`` records of them (names, intervals, the
+    source file and its SHA-256)."""
+    triples, record = [], []
+    for r in rules:
+        fn, every = (r, None) if callable(r) else tuple(r)
+        if not callable(fn):
+            raise ValueError(f"a rule is a function or a (function, every) pair, not {r!r}")
+        name = getattr(fn, "__qualname__", None) or repr(fn)
+        entry = {"name": name, "every": every}
+        try:
+            path = inspect.getsourcefile(fn)
+        except TypeError:
+            path = None
+        if path and os.path.exists(path):
+            with open(path, "rb") as f:
+                entry["source"] = os.path.basename(path)
+                entry["source_sha256"] = hashlib.sha256(f.read()).hexdigest()
+        triples.append((fn, None if every is None else float(every), name))
+        record.append(entry)
+    return triples, record
+
+
+def run(path, out, overrides=None, seed=None, threads=0, force=False, rules=None):
     """Run a scenario into directory ``out`` exactly as ``cedem run`` does.
 
     Writes ``scenario.toml``, ``summary.json``, ``timeseries.csv``,
@@ -64,6 +93,12 @@ def run(path, out, overrides=None, seed=None, threads=0, force=False):
         seed: the seed of the run (``run.seed``).
         threads: worker threads (0: one per core); any count gives the same bits.
         force: overwrite a run already in ``out``.
+        rules: functions ``fn(sim)`` called during the run, each a function
+            (called every ``division.interval``, after the division check) or
+            a ``(function, every)`` pair (every ``every`` of simulated time);
+            see ``docs/python.md``, "Rules". The directory records them in
+            ``rules.json``: ``cedem resume`` then refuses it, and
+            :func:`resume` needs the same rules.
 
     Raises:
         ValueError: a bad scenario or override; nothing is written.
@@ -71,8 +106,57 @@ def run(path, out, overrides=None, seed=None, threads=0, force=False):
         cedem.BlowUp: the run blew up; the outputs hold the last good state.
         KeyboardInterrupt: Ctrl-C; outputs and checkpoint hold the state at the
             stop (``cedem resume OUT`` continues it).
+        Exception: the exception a rule raised, with its traceback; the run
+            stopped there with a checkpoint (``summary.json`` status
+            ``rule_failed``), and :func:`resume` continues it.
     """
-    return _run(os.fspath(path), os.fspath(out), overrides, seed, threads, force)
+    if rules is None:
+        return _run(os.fspath(path), os.fspath(out), overrides, seed, threads, force)
+    triples, record = _rules(rules)
+    return _run_with_rules(
+        os.fspath(path), os.fspath(out), overrides, seed, threads, force, triples, json.dumps(record)
+    )
+
+
+def resume(out, rules=None, threads=0):
+    """Continue the run in directory ``out`` from its checkpoint, as ``cedem
+    resume`` does, with the rules it was run with.
+
+    With the same rules (the same functions, in the same order, with the same
+    intervals) the resumed run has the bits of the run done in one go: the
+    rules' memory is in ``sim.cell_data``, which the checkpoint carries, and
+    ``sim.rng`` draws by (seed, name, step). State a rule keeps in Python
+    variables is not in the checkpoint and is lost.
+
+    Args:
+        out: the run directory.
+        rules: as :func:`run`; ``None`` for a run without rules.
+        threads: worker threads (0: one per core).
+
+    Returns:
+        The summary (``summary.json``) as a dict.
+
+    Raises:
+        ValueError: no checkpoint, rules other than those the run recorded
+            (``rules.json``), or rules for a run without them.
+        Exception: as :func:`run`.
+    """
+    out = os.fspath(out)
+    if rules is None:
+        return _resume(out, threads, [], None)
+    triples, record = _rules(rules)
+    path = os.path.join(out, "rules.json")
+    if os.path.exists(path):
+        with open(path, encoding="utf-8") as f:
+            was = json.load(f)
+        for old, new in zip(was, record):
+            if old.get("source_sha256") != new.get("source_sha256") and old["name"] == new["name"]:
+                warnings.warn(
+                    f"the source of rule {new['name']} ({new.get('source')}) changed since the run "
+                    "started: the continuation is only bit-identical if the rule's code did not",
+                    stacklevel=2,
+                )
+    return _resume(out, threads, triples, json.dumps(record))
 
 
 class Frame:

@@ -6,6 +6,7 @@
 //! the schedule and the measures are the crate's; nothing here computes any.
 
 mod convert;
+mod rules;
 mod simulation;
 mod sweep;
 mod trajectory;
@@ -111,6 +112,9 @@ fn _cedem(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<simulation::PySimulation>()?;
     m.add_class::<trajectory::Trajectory>()?;
     m.add_function(wrap_pyfunction!(trajectory::run, m)?)?;
+    m.add_class::<rules::CellData>()?;
+    m.add_function(wrap_pyfunction!(rules::run_with_rules, m)?)?;
+    m.add_function(wrap_pyfunction!(rules::resume, m)?)?;
     m.add_class::<sweep::PySweep>()?;
     m.add_function(wrap_pyfunction!(sweep::sweep_run, m)?)?;
     Ok(())

@@ -1,17 +1,42 @@
 //! `cedem.Simulation`: one run in memory, stepped from Python.
 
 use crate::convert::{array, json_to_py, set_args, str_array, xy_array};
+use crate::rules::{CellData, PyRules, Rule};
 use crate::{BlowUp, load, pool};
+use cedem::edit::CellEdit;
 use cedem::forces::Contacts;
 use cedem::measure::{self, Frame};
 use cedem::model::Model;
+use cedem::runner::{act_at_point, step_to_point};
 use cedem::simulation::Simulation as Engine;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+/// Steps between calls of a rule of interval `every` [time]; `None`: the
+/// division interval (the call then comes after each division check).
+pub fn steps_of(engine: &Engine, every: Option<f64>) -> PyResult<u64> {
+    match every {
+        None => Ok(engine.steps_per_division),
+        Some(t) if t.is_finite() && t > 0.0 => Ok(cedem::simulation::steps_in(t, engine.model.dt)),
+        Some(t) => Err(PyValueError::new_err(format!(
+            "every must be a finite time > 0, not {t}"
+        ))),
+    }
+}
+
+/// 32-bit FNV-1a of a rule stream's name (for `Simulation.rng`).
+fn name_key(name: &str) -> u64 {
+    name.bytes()
+        .fold(0x811c_9dc5u32, |h, b| {
+            (h ^ u32::from(b)).wrapping_mul(0x0100_0193)
+        })
+        .into()
+}
 
 /// How long the step loop runs without the interpreter before it looks for
 /// Ctrl-C (`KeyboardInterrupt`).
@@ -25,6 +50,8 @@ enum Stretch {
     Paused,
     /// Stopped at the first confluent output frame (`run.stop_at_confluence`).
     Confluent,
+    /// A rule raised: its exception goes to the caller.
+    RuleFailed,
 }
 
 /// A simulation of a scenario, held in memory and stepped from Python.
@@ -40,7 +67,14 @@ enum Stretch {
 #[pyclass(module = "cedem", name = "Simulation")]
 pub struct PySimulation {
     sim: Engine,
-    pool: rayon::ThreadPool,
+    pool: Arc<rayon::ThreadPool>,
+    /// The rules of :meth:`add_rule`, called by :meth:`step` and :meth:`run`.
+    rules: Vec<Rule>,
+    /// Whether a rule is being called: edits then wait for the end of the
+    /// rule point, and stepping is refused.
+    in_rule: bool,
+    /// What `sim` is swapped with while the run loop holds the state.
+    spare: Option<Engine>,
     /// A stop at confluence is still to come: `run.stop_at_confluence` is on
     /// and no output frame has been confluent yet (as `cedem run`, a tissue
     /// confluent at the start never stops).
@@ -48,13 +82,74 @@ pub struct PySimulation {
 }
 
 impl PySimulation {
-    /// Steps until step `target`, without the interpreter, looking for
-    /// signals every [`SIGNAL_CHECK`]; `confluence`: stop at the first
-    /// confluent output frame if one is pending. Returns whether it stopped
-    /// at confluence.
-    fn advance(&mut self, py: Python<'_>, target: u64, confluence: bool) -> PyResult<bool> {
+    /// A simulation object around `engine` (the one rules are given by
+    /// `cedem.run` with rules).
+    pub fn viewer(py: Python<'_>, engine: Engine, threads: usize) -> PyResult<Py<PySimulation>> {
+        let me = PySimulation {
+            sim: engine,
+            pool: Arc::new(pool(threads)?),
+            rules: Vec::new(),
+            in_rule: false,
+            spare: None,
+            confluence_pending: false,
+        };
+        Py::new(py, me)
+    }
+
+    /// The state.
+    pub fn engine(&self) -> &Engine {
+        &self.sim
+    }
+
+    /// The state, to change.
+    pub fn engine_mut(&mut self) -> &mut Engine {
+        &mut self.sim
+    }
+
+    /// Gives `view` the run loop's state `sim` for the rules' calls
+    /// (`sim` holds `view`'s own until [`PySimulation::take_back`]).
+    pub fn lend(view: &Bound<'_, PySimulation>, sim: &mut Engine) {
+        let mut v = view.borrow_mut();
+        std::mem::swap(&mut v.sim, sim);
+        v.in_rule = true;
+    }
+
+    /// Takes the state lent by [`PySimulation::lend`] back into `sim`.
+    pub fn take_back(view: &Bound<'_, PySimulation>, sim: &mut Engine) {
+        let mut v = view.borrow_mut();
+        std::mem::swap(&mut v.sim, sim);
+        v.in_rule = false;
+    }
+
+    /// Steps until step `target` with the run loop of the crate
+    /// ([`step_to_point`], [`act_at_point`]: the division checks and the
+    /// rules of [`add_rule`](Self::add_rule) at their points), without the
+    /// interpreter but for the rules, looking for signals every
+    /// [`SIGNAL_CHECK`]; `confluence`: stop at the first confluent output
+    /// frame if one is pending. Returns whether it stopped at confluence.
+    fn advance(slf: &Bound<'_, Self>, target: u64, confluence: bool) -> PyResult<bool> {
+        let py = slf.py();
         loop {
-            let (sim, pool, pending) = (&mut self.sim, &self.pool, &mut self.confluence_pending);
+            let mut me = slf.borrow_mut();
+            if me.in_rule {
+                return Err(PyRuntimeError::new_err(
+                    "a rule cannot step the simulation: it is called between two steps",
+                ));
+            }
+            let mut rules = (!me.rules.is_empty()).then(|| PyRules {
+                rules: me.rules.iter().map(|r| r.clone_ref(py)).collect(),
+                view: slf.clone().unbind(),
+                record: serde_json::Value::Null,
+                error: None,
+            });
+            // The loop holds the state; the rules get it back for their calls.
+            let spare = match me.spare.take() {
+                Some(s) => s,
+                None => me.sim.clone(),
+            };
+            let mut sim = std::mem::replace(&mut me.sim, spare);
+            let (pool, mut pending) = (me.pool.clone(), me.confluence_pending);
+            drop(me);
             let stretch = py.detach(|| {
                 pool.install(|| {
                     let started = Instant::now();
@@ -68,28 +163,31 @@ impl PySimulation {
                         let pause = started.elapsed() >= SIGNAL_CHECK;
                         let observed = next >= target
                             || pause
-                            || (confluence
-                                && *pending
-                                && next.is_multiple_of(sim.steps_per_output));
-                        let contacts = if observed {
-                            Contacts::Record
-                        } else {
-                            Contacts::Skip
+                            || (confluence && pending && next.is_multiple_of(sim.steps_per_output));
+                        let hook = rules.as_ref().map(|r| r as &dyn cedem::runner::Rules);
+                        let point = match step_to_point(&mut sim, observed, hook) {
+                            Ok(p) => p,
+                            Err(b) => {
+                                // The rolled-back state, with its contacts.
+                                sim.refresh_contacts();
+                                return Err(b);
+                            }
                         };
-                        if let Err(b) = sim.step_with(contacts) {
-                            // The rolled-back state, with its contacts.
-                            sim.refresh_contacts();
-                            return Err(b);
-                        }
                         let step = sim.tissue.step;
-                        if confluence && *pending && step.is_multiple_of(sim.steps_per_output) {
+                        // As `cedem run`: a frame at a check shows the
+                        // tissue before it.
+                        if confluence && pending && step.is_multiple_of(sim.steps_per_output) {
                             let m = &sim.scenario.measure;
                             let c =
                                 measure::coverage(&sim.tissue, &sim.model, m.coverage_resolution);
                             if c >= m.confluence_threshold {
-                                *pending = false;
+                                pending = false;
                                 return Ok(Stretch::Confluent);
                             }
+                        }
+                        let hook = rules.as_mut().map(|r| r as &mut dyn cedem::runner::Rules);
+                        if act_at_point(&mut sim, point, hook).rule_error.is_some() {
+                            return Ok(Stretch::RuleFailed);
                         }
                         if pause {
                             return Ok(Stretch::Paused);
@@ -98,13 +196,81 @@ impl PySimulation {
                     Ok::<_, cedem::simulation::BlowUp>(Stretch::Done)
                 })
             });
+            let mut me = slf.borrow_mut();
+            let spare = std::mem::replace(&mut me.sim, sim);
+            me.spare = Some(spare);
+            me.confluence_pending = pending;
+            drop(me);
             match stretch {
                 Err(b) => return Err(BlowUp::new_err(b.to_string())),
                 Ok(Stretch::Confluent) => return Ok(true),
                 Ok(Stretch::Done) => return Ok(false),
+                Ok(Stretch::RuleFailed) => {
+                    let e = rules.and_then(|mut r| r.error.take());
+                    return Err(e.unwrap_or_else(|| PyRuntimeError::new_err("a rule failed")));
+                }
                 Ok(Stretch::Paused) => py.check_signals()?,
             }
         }
+    }
+
+    /// After an edit: the list and forces of the changed cells, unless a
+    /// rule is being called (the rule point completes them).
+    fn changed(&mut self, py: Python<'_>) {
+        if self.in_rule {
+            return;
+        }
+        let (sim, pool) = (&mut self.sim, &self.pool);
+        py.detach(|| pool.install(|| sim.apply_changes()));
+    }
+
+    /// The ids `ids` (an int or a sequence of ints) as a list.
+    fn ids_of(ids: &Bound<'_, PyAny>) -> PyResult<Vec<u64>> {
+        if let Ok(one) = ids.extract::<u64>() {
+            return Ok(vec![one]);
+        }
+        let np = ids.py().import("numpy")?;
+        let arr = np.call_method1("asarray", (ids,))?;
+        let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
+        if !matches!(kind.as_str(), "i" | "u") && arr.len()? > 0 {
+            return Err(PyValueError::new_err(format!(
+                "ids must be cell ids (integers), not {kind:?} values"
+            )));
+        }
+        arr.call_method0("ravel")?
+            .call_method0("tolist")?
+            .extract::<Vec<i64>>()?
+            .into_iter()
+            .map(|i| {
+                u64::try_from(i).map_err(|_| PyValueError::new_err(format!("no cell has id {i}")))
+            })
+            .collect()
+    }
+
+    /// A field of `set_cells`: `None`, one value for every cell, or one per cell.
+    fn per_cell<'py, T: FromPyObjectOwned<'py> + Clone>(
+        what: &str,
+        v: Option<&Bound<'py, PyAny>>,
+        n: usize,
+    ) -> PyResult<Option<Vec<T>>> {
+        let Some(v) = v else { return Ok(None) };
+        if let Ok(one) = v.extract::<T>() {
+            return Ok(Some(vec![one; n]));
+        }
+        let list: Vec<T> = v
+            .py()
+            .import("numpy")?
+            .call_method1("asarray", (v,))?
+            .call_method0("tolist")?
+            .extract()
+            .map_err(|e| PyValueError::new_err(format!("{what}: {e}")))?;
+        if list.len() != n {
+            return Err(PyValueError::new_err(format!(
+                "{what}: {} values for {n} cells",
+                list.len()
+            )));
+        }
+        Ok(Some(list))
     }
 
     /// Measures the present state (MODEL.md §8), without the interpreter.
@@ -167,7 +333,10 @@ impl PySimulation {
         };
         Ok(PySimulation {
             sim,
-            pool,
+            pool: Arc::new(pool),
+            rules: Vec::new(),
+            in_rule: false,
+            spare: None,
             confluence_pending,
         })
     }
@@ -183,9 +352,9 @@ impl PySimulation {
     ///     KeyboardInterrupt: Ctrl-C; the state is the one after the last
     ///         whole step.
     #[pyo3(signature = (n=1))]
-    fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
-        let target = self.sim.tissue.step.saturating_add(n);
-        self.advance(py, target, false).map(|_| ())
+    fn step(slf: &Bound<'_, Self>, n: u64) -> PyResult<()> {
+        let target = slf.borrow().sim.tissue.step.saturating_add(n);
+        Self::advance(slf, target, false).map(|_| ())
     }
 
     /// Runs for ``duration`` of simulated time [time], or, by default, up
@@ -202,11 +371,12 @@ impl PySimulation {
     ///     cedem.BlowUp, KeyboardInterrupt: as :meth:`step`.
     ///     ValueError: a negative or non-finite duration.
     #[pyo3(signature = (duration=None))]
-    fn run(&mut self, py: Python<'_>, duration: Option<f64>) -> PyResult<&'static str> {
+    fn run(slf: &Bound<'_, Self>, duration: Option<f64>) -> PyResult<&'static str> {
+        let me = slf.borrow();
         let target = match duration {
-            None => self.sim.total_steps,
+            None => me.sim.total_steps,
             Some(d) if d.is_finite() && d >= 0.0 => {
-                self.sim.tissue.step + (d / self.sim.model.dt).round() as u64
+                me.sim.tissue.step + (d / me.sim.model.dt).round() as u64
             }
             Some(d) => {
                 return Err(PyValueError::new_err(format!(
@@ -214,7 +384,8 @@ impl PySimulation {
                 )));
             }
         };
-        let confluent = self.advance(py, target, true)?;
+        drop(me);
+        let confluent = Self::advance(slf, target, true)?;
         Ok(if confluent { "confluent" } else { "completed" })
     }
 
@@ -332,6 +503,10 @@ impl PySimulation {
     /// - ``contact_force`` (float64): ``F_c``, the sum over the cell's beads
     ///   of the magnitude of the contact force from other cells [force]
     /// - ``can_divide`` (bool): whether the cell may still divide
+    /// - ``pressure_factor``, ``stiffness_factor`` (float64): the cell's
+    ///   factors of its type's ``P`` and ``K`` (1 unless a rule set them)
+    ///
+    /// The user columns are in :attr:`cell_data`.
     fn cells<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let frame = self.measure(py);
         let c = &frame.cells;
@@ -365,6 +540,15 @@ impl PySimulation {
         d.set_item(
             "can_divide",
             array(py, c.iter().map(|m| m.can_divide).collect()),
+        )?;
+        let cells = &self.sim.tissue.cells;
+        d.set_item(
+            "pressure_factor",
+            array(py, cells.iter().map(|c| c.pressure_factor).collect()),
+        )?;
+        d.set_item(
+            "stiffness_factor",
+            array(py, cells.iter().map(|c| c.stiffness_factor).collect()),
         )?;
         Ok(d)
     }
@@ -400,6 +584,172 @@ impl PySimulation {
     /// records), 16 hex digits: equal checksums mean identical states.
     fn checksum(&self) -> String {
         format!("{:016x}", self.sim.tissue.checksum())
+    }
+
+    /// Sets per-cell state of the cells ``ids`` (an id or a sequence of
+    /// ids); each field is one value for all of them or one per id:
+    ///
+    /// - ``type``: a type name or index (:attr:`types`)
+    /// - ``pressure_factor``, ``stiffness_factor``: finite factors ≥ 0 of
+    ///   the type's growth pressure ``P`` and bond stiffness ``K``
+    /// - ``can_divide``: whether the cell may divide at the division checks
+    ///
+    /// Raises:
+    ///     ValueError: an unknown id (or one listed twice), an unknown type,
+    ///         a negative or non-finite factor, or a wrong number of values;
+    ///         nothing is changed.
+    #[pyo3(signature = (ids, r#type=None, pressure_factor=None, stiffness_factor=None, can_divide=None))]
+    fn set_cells(
+        &mut self,
+        py: Python<'_>,
+        ids: &Bound<'_, PyAny>,
+        r#type: Option<&Bound<'_, PyAny>>,
+        pressure_factor: Option<&Bound<'_, PyAny>>,
+        stiffness_factor: Option<&Bound<'_, PyAny>>,
+        can_divide: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let ids = Self::ids_of(ids)?;
+        let n = ids.len();
+        let names: Vec<String> = self.types();
+        let type_id = match r#type {
+            None => None,
+            Some(t) => {
+                let one = |v: &Bound<'_, PyAny>| -> PyResult<u16> {
+                    if let Ok(name) = v.extract::<String>() {
+                        return names
+                            .iter()
+                            .position(|x| *x == name)
+                            .map(|k| k as u16)
+                            .ok_or_else(|| {
+                                PyValueError::new_err(format!(
+                                    "type: no cell type {name:?} (types: {})",
+                                    names.join(", ")
+                                ))
+                            });
+                    }
+                    let k: i64 = v
+                        .extract()
+                        .map_err(|_| PyValueError::new_err("type: a type name or index"))?;
+                    u16::try_from(k)
+                        .ok()
+                        .filter(|&k| (k as usize) < names.len())
+                        .ok_or_else(|| PyValueError::new_err(format!("type: no cell type {k}")))
+                };
+                if t.extract::<String>().is_ok() || t.extract::<i64>().is_ok() {
+                    Some(vec![one(t)?; n])
+                } else {
+                    let list: Vec<Bound<'_, PyAny>> = t.try_iter()?.collect::<PyResult<_>>()?;
+                    if list.len() != n {
+                        return Err(PyValueError::new_err(format!(
+                            "type: {} values for {n} cells",
+                            list.len()
+                        )));
+                    }
+                    Some(list.iter().map(one).collect::<PyResult<Vec<_>>>()?)
+                }
+            }
+        };
+        let edit = CellEdit {
+            type_id,
+            pressure_factor: Self::per_cell("pressure_factor", pressure_factor, n)?,
+            stiffness_factor: Self::per_cell("stiffness_factor", stiffness_factor, n)?,
+            can_divide: Self::per_cell("can_divide", can_divide, n)?,
+        };
+        self.sim
+            .set_cells(&ids, &edit)
+            .map_err(PyValueError::new_err)?;
+        self.changed(py);
+        Ok(())
+    }
+
+    /// Removes the cells ``ids`` (an id or a sequence of ids), counted with
+    /// the deaths (``summary()["deaths"]``). Returns how many.
+    ///
+    /// Raises:
+    ///     ValueError: an unknown id or one listed twice; nothing is removed.
+    fn remove_cells(&mut self, py: Python<'_>, ids: &Bound<'_, PyAny>) -> PyResult<u64> {
+        let ids = Self::ids_of(ids)?;
+        let n = self.sim.remove_cells(&ids).map_err(PyValueError::new_err)?;
+        self.changed(py);
+        Ok(n)
+    }
+
+    /// Divides the cells ``ids`` now, whatever their area, in order of id:
+    /// through each centroid along the line at ``angle`` [degrees from the
+    /// x axis], or with ``angle=None`` along the scenario's orientation rule
+    /// (``division.orientation``). The daughters copy the mother's type,
+    /// factors and :attr:`cell_data`. Returns the number of divisions (a
+    /// ring that cannot be cut stays whole).
+    ///
+    /// Raises:
+    ///     ValueError: an unknown id (or one listed twice), or an angle that
+    ///         is not finite; nothing is divided.
+    #[pyo3(signature = (ids, angle=None))]
+    fn divide_cells(
+        &mut self,
+        py: Python<'_>,
+        ids: &Bound<'_, PyAny>,
+        angle: Option<f64>,
+    ) -> PyResult<u64> {
+        let ids = Self::ids_of(ids)?;
+        let ev = self
+            .sim
+            .divide_cells(&ids, angle)
+            .map_err(PyValueError::new_err)?;
+        self.changed(py);
+        Ok(ev.divisions)
+    }
+
+    /// The per-cell user columns, float64 arrays by name (:class:`CellData`):
+    /// a rule's memory, which daughters copy and checkpoints carry.
+    #[getter]
+    fn cell_data(slf: &Bound<'_, Self>) -> CellData {
+        CellData {
+            sim: slf.clone().unbind(),
+        }
+    }
+
+    /// A random generator (``numpy.random.Generator``) keyed by the run's
+    /// seed, ``name`` and the present step: the same draws at the same
+    /// point of the same run, on resume too.
+    fn rng<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        let key = vec![
+            self.sim.scenario.run.seed,
+            name_key(name),
+            self.sim.tissue.step,
+        ];
+        py.import("numpy.random")?
+            .call_method1("default_rng", (key,))
+    }
+
+    /// Adds a rule: ``fn(sim)`` is called every ``every`` of simulated time
+    /// [time] by :meth:`step` and :meth:`run`, at the end of a step; by
+    /// default every ``division.interval``, after the division check. Rules
+    /// due at the same step are called in the order they were added. A rule
+    /// reads the state (:meth:`cells`, :meth:`positions`,
+    /// :meth:`contact_forces`, ...) and may change it (:meth:`set_cells`,
+    /// :meth:`remove_cells`, :meth:`divide_cells`, :attr:`cell_data`); the
+    /// list and forces of changed cells are rebuilt once the rules of the
+    /// step have returned. An exception in a rule stops the stepping there
+    /// and reaches the caller.
+    ///
+    /// Raises:
+    ///     ValueError: ``every`` not a finite time > 0, or ``fn`` not callable.
+    #[pyo3(signature = (func, every=None))]
+    fn add_rule(&mut self, py: Python<'_>, func: Py<PyAny>, every: Option<f64>) -> PyResult<()> {
+        if !func.bind(py).is_callable() {
+            return Err(PyValueError::new_err(
+                "a rule is a function of the simulation",
+            ));
+        }
+        let name = func
+            .bind(py)
+            .getattr("__qualname__")
+            .and_then(|n| n.extract::<String>())
+            .unwrap_or_else(|_| "rule".into());
+        let every = steps_of(&self.sim, every)?;
+        self.rules.push(Rule { func, every, name });
+        Ok(())
     }
 
     fn __repr__(&self) -> String {

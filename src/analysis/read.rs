@@ -391,6 +391,9 @@ impl RunData {
                     lineage: c.lineage[k],
                     can_divide: true,
                     collapsed_since: None,
+                    pressure_factor: 1.0,
+                    stiffness_factor: 1.0,
+                    user: Vec::new(),
                 })
                 .collect(),
             velocity: rec.velocity.iter().map(|v| DVec2::from(*v)).collect(),

@@ -301,7 +301,13 @@ fn kernel(
         let (ip, inx) = (prev[i] as usize, next[i] as usize);
         let (xp, xn) = (pos[ip], pos[inx]);
 
-        let mut f = bonds::spring_force_pair(xp - xi, xn - xi, tp.stiffness, tp.rest_length);
+        let factor = cells[c as usize].stiffness_factor;
+        let k = if factor == 1.0 {
+            tp.stiffness
+        } else {
+            tp.stiffness * factor
+        };
+        let mut f = bonds::spring_force_pair(xp - xi, xn - xi, k, tp.rest_length);
         if model.bond_damping != 0.0 {
             let vel = vel.expect("bond damping couples velocities");
             f += bonds::damping_force(xp - xi, vel[ip] - vi, model.bond_damping)
@@ -368,7 +374,13 @@ fn kernel(
     // by bead.
     #[cfg(target_arch = "x86_64")]
     let (list, count, stride) = nl.rows();
-    let how = force_loop(model, nl, pos.len(), terms);
+    // The lane loops take each type's stiffness: a cell with its own
+    // (`Cell::stiffness_factor`) sends the evaluation bead by bead.
+    let how = if cells.iter().any(|c| c.stiffness_factor != 1.0) {
+        ForceLoop::Bead
+    } else {
+        force_loop(model, nl, pos.len(), terms)
+    };
     let (wide_ok, four_ok) = (how == ForceLoop::Eight, how == ForceLoop::Four);
     // The tables as the lanes read them, once per call (`base` is called
     // for each pass).
@@ -646,12 +658,13 @@ pub fn potential_energy(tissue: &Tissue, model: &Model, nl: &NeighbourList) -> f
     let mut e = 0.0;
     for (c, r) in tissue.rings.iter().enumerate() {
         let tp = &model.types[tissue.cells[c].type_id as usize];
+        let stiffness = tp.stiffness * tissue.cells[c].stiffness_factor;
         let ring = tissue.ring(c);
         let n = ring.len();
         for k in 0..n {
             e += bonds::spring_energy(
                 (ring[(k + 1) % n] - ring[k]).length(),
-                tp.stiffness,
+                stiffness,
                 tp.rest_length,
             );
         }

@@ -56,7 +56,8 @@ fn perimeters(tissue: &Tissue, model: &Model, c: usize) -> (f64, f64) {
 }
 
 /// Sets [`Tissue::pressure`]: each cell's growth pressure in the present
-/// state, its type's `P` times the law's factor ([`GrowthLaw::factor`]),
+/// state, its type's `P` times its own factor ([`crate::tissue::Cell::pressure_factor`],
+/// where not 1) times the law's factor ([`GrowthLaw::factor`]),
 /// in parallel over cells (each value depends on its own cell only, so the
 /// bits do not depend on the thread count).
 pub fn set_pressures(tissue: &mut Tissue, model: &Model) {
@@ -65,7 +66,13 @@ pub fn set_pressures(tissue: &mut Tissue, model: &Model) {
     let law = model.growth;
     let t = &*tissue;
     let one = |(c, p): (usize, &mut f64)| {
-        let base = model.types[t.cells[c].type_id as usize].pressure;
+        let cell = &t.cells[c];
+        let mut base = model.types[cell.type_id as usize].pressure;
+        // A rule's factor of the type's `P` (`Cell::pressure_factor`),
+        // multiplied only where it is not 1.
+        if cell.pressure_factor != 1.0 {
+            base *= cell.pressure_factor;
+        }
         *p = match law {
             // The type's `P` itself, not `P · 1.0`: the same bits either way,
             // but no multiplication to reason about.

@@ -8,6 +8,7 @@ use crate::model::Model;
 use crate::output::gsd_read::GsdReader;
 use crate::output::oplog;
 use crate::output::record::FrameRecord;
+use crate::tissue::Tissue;
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -70,13 +71,19 @@ pub fn timeseries_row(frame: &Frame, divisions: u64) -> String {
     r
 }
 
-/// `cells.csv`: one row per cell of the frame.
-pub fn cells_csv(frame: &Frame, model: &Model) -> String {
+/// `cells.csv`: one row per cell of the frame (measured on `tissue`), then
+/// each cell's pressure and stiffness factors and its user columns.
+pub fn cells_csv(frame: &Frame, model: &Model, tissue: &Tissue) -> String {
     let mut s = String::from(
-        "id,type,generation,parent,lineage,age,area,perimeter,circularity,x,y,neighbours,contacts,contact_force,can_divide\n",
+        "id,type,generation,parent,lineage,age,area,perimeter,circularity,x,y,neighbours,contacts,contact_force,can_divide",
     );
-    for c in &frame.cells {
-        writeln!(
+    s.push_str(",pressure_factor,stiffness_factor");
+    for name in &tissue.user_names {
+        write!(s, ",{name}").unwrap();
+    }
+    s.push('\n');
+    for (c, cell) in frame.cells.iter().zip(&tissue.cells) {
+        write!(
             s,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             c.id,
@@ -96,6 +103,11 @@ pub fn cells_csv(frame: &Frame, model: &Model) -> String {
             c.can_divide
         )
         .unwrap();
+        write!(s, ",{},{}", cell.pressure_factor, cell.stiffness_factor).unwrap();
+        for v in &cell.user {
+            write!(s, ",{v}").unwrap();
+        }
+        s.push('\n');
     }
     s
 }
