@@ -5,10 +5,12 @@
 
 Runs scenarios/mixture.toml in memory (``Simulation.run``) for ``--duration``
 with no rule, with a rule that only reads ``sim.time`` (the cost of the rule
-point: the recorded contact forces, the hand-over of the state, the call), and
-with the built-in death rule written in Python (``sim.cells()``, a user column,
-removals), alternating, and prints the median wall time of each and the
-overhead over no rule.
+point: the recorded contact forces, the hand-over of the state, the call),
+with the built-in death rule written in Python on ``sim.ids()`` and
+``sim.areas()`` (a user column, removals), and with the same rule on
+``sim.cells()`` (every measure of every cell: the tessellation, the coverage),
+alternating, and prints the median wall time of each and the overhead over
+no rule.
 """
 
 import argparse
@@ -28,6 +30,17 @@ def nothing(sim):
 
 
 def death(sim):
+    ids, area = sim.ids(), sim.areas()
+    below = area < 0.2
+    since = sim.cell_data["below_since"] if "below_since" in sim.cell_data else np.full(len(below), np.nan)
+    since = np.where(below, np.where(np.isnan(since), sim.time, since), np.nan)
+    sim.cell_data["below_since"] = since
+    dead = below & (sim.time - since >= 0.5 - 1e-12)
+    if dead.any():
+        sim.remove_cells(ids[dead])
+
+
+def death_measured(sim):
     c = sim.cells()
     below = c["area"] < 0.2
     since = sim.cell_data["below_since"] if "below_since" in sim.cell_data else np.full(len(below), np.nan)
@@ -44,10 +57,11 @@ def main():
     p.add_argument("--rounds", type=int, default=5)
     p.add_argument("--threads", type=int, default=2)
     a = p.parse_args()
-    times = {"no rule": [], "empty rule": [], "death rule": []}
+    rules = [("no rule", None), ("empty rule", nothing), ("death rule", death), ("on cells()", death_measured)]
+    times = {name: [] for name, _ in rules}
     sums = {}
     for _ in range(a.rounds):
-        for name, rule in [("no rule", None), ("empty rule", nothing), ("death rule", death)]:
+        for name, rule in rules:
             sim = cedem.Simulation.from_file(SCENARIO, overrides={"death.enabled": False}, threads=a.threads)
             if rule:
                 sim.add_rule(rule)

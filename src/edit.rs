@@ -273,6 +273,56 @@ mod tests {
         assert_ne!(s.tissue.checksum(), sum);
     }
 
+    /// Rules that change nothing, due every `every` steps.
+    struct Nothing {
+        every: u64,
+        calls: u64,
+    }
+
+    impl crate::runner::Rules for Nothing {
+        fn record(&self) -> serde_json::Value {
+            serde_json::Value::Null
+        }
+        fn due(&self, step: u64) -> bool {
+            step.is_multiple_of(self.every)
+        }
+        fn call(&mut self, _: &mut Simulation) -> Result<(), String> {
+            self.calls += 1;
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn rules_that_change_nothing_leave_the_bits() {
+        use crate::runner::{Rules, act_at_point, step_to_point};
+        // A growing cluster in a periodic box, with noise: divisions,
+        // re-sorts and cells folded back into the box.
+        let grow = || {
+            let mut base = Scenario::default();
+            base.domain.size = [6.0, 6.0];
+            base.initial.kind = crate::config::InitialKind::ClusterInMatrix;
+            base.initial.inclusion_radius = 1.5;
+            base.initial.area = 0.9;
+            base.mechanics.noise_temperature = 1e-3;
+            base.division.interval = 0.005;
+            Simulation::new(base).unwrap()
+        };
+        let (mut plain, mut ruled) = (grow(), grow());
+        let per_check = plain.steps_per_division;
+        for every in [per_check, 7] {
+            let mut rules = Nothing { every, calls: 0 };
+            for _ in 0..600 {
+                plain.step_with(crate::forces::Contacts::Skip).unwrap();
+                let point = step_to_point(&mut ruled, false, Some(&rules as &dyn Rules)).unwrap();
+                let acted = act_at_point(&mut ruled, point, Some(&mut rules));
+                assert!(acted.rule_error.is_none());
+                assert_eq!(plain.tissue.checksum(), ruled.tissue.checksum());
+            }
+            assert!(rules.calls >= 600 / every);
+        }
+        assert!(plain.n_cells() > grow().n_cells() * 11 / 10, "it grew past a re-sort");
+    }
+
     #[test]
     fn divided_cells_pass_on_their_factors_and_columns() {
         let mut s = sim();

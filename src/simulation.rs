@@ -181,8 +181,14 @@ impl Simulation {
 
     /// After a topology change: rebuild the list and recompute forces.
     fn refresh(&mut self) {
+        self.refresh_folding(true);
+    }
+
+    /// [`Simulation::refresh`], folding the cells into a periodic box first
+    /// or not.
+    fn refresh_folding(&mut self, fold: bool) {
         self.settle();
-        if self.model.domain.kind == DomainKind::Periodic {
+        if fold && self.model.domain.kind == DomainKind::Periodic {
             self.tissue.fold_into_box(self.model.domain.size);
         }
         self.rebuild_list();
@@ -437,11 +443,12 @@ impl Simulation {
     }
 
     /// Gives the changed cells their list and forces (and contact forces)
-    /// for reading, without putting them in order: the state that
-    /// [`Simulation::apply_changes`] then completes.
+    /// for reading, without putting them in order or folding them into the
+    /// box (the order is taken from the centroids as they are): the state
+    /// that [`Simulation::apply_changes`] then completes.
     pub fn refresh_changes(&mut self) {
         if self.changed_from.is_some() && !self.refreshed {
-            self.refresh();
+            self.refresh_folding(false);
             self.refreshed = true;
         }
     }
@@ -462,7 +469,14 @@ impl Simulation {
             let order = self.tissue.spatial_order(1.0);
             self.tissue.reorder_cells(&order);
         }
-        if sort || !self.refreshed {
+        let periodic = self.model.domain.kind == DomainKind::Periodic;
+        // Refreshed for reading and unchanged since: only a cell folded
+        // back into the box needs the list and forces again.
+        let folded = !sort
+            && self.refreshed
+            && periodic
+            && self.tissue.fold_into_box(self.model.domain.size);
+        if sort || !self.refreshed || folded {
             self.refresh();
         }
         self.refreshed = false;

@@ -290,18 +290,22 @@ impl Tissue {
     }
 
     /// Moves every cell whose centroid left the periodic box back by a box
-    /// vector, so that positions stay near the box.
-    pub fn fold_into_box(&mut self, size: DVec2) {
+    /// vector, so that positions stay near the box; returns whether it moved
+    /// any.
+    pub fn fold_into_box(&mut self, size: DVec2) -> bool {
+        let mut moved = false;
         for c in 0..self.cells.len() {
             let cen = self.centroid(c);
             let shift = -size * (cen / size).floor();
             if shift != DVec2::ZERO {
+                moved = true;
                 let r = self.rings[c].start as usize..self.rings[c].end as usize;
                 for p in &mut self.pos[r] {
                     *p += shift;
                 }
             }
         }
+        moved
     }
 
     /// A checksum of the full bead state (bits of positions and velocities,

@@ -700,6 +700,23 @@ impl PySimulation {
         Ok(ev.divisions)
     }
 
+    /// The cells' ids, an ``(n,)`` int64 array in the order of :meth:`cells`
+    /// (without measuring anything: for rules that need only ids and areas).
+    fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        array(
+            py,
+            self.sim.tissue.cells.iter().map(|c| c.id as i64).collect(),
+        )
+    }
+
+    /// The cells' areas [length²], an ``(n,)`` float64 array in the order of
+    /// :meth:`cells` (the bits of ``cells()["area"]``, without the other
+    /// measures).
+    fn areas<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let t = &self.sim.tissue;
+        array(py, (0..t.n_cells()).map(|c| t.area(c)).collect())
+    }
+
     /// The per-cell user columns, float64 arrays by name (:class:`CellData`):
     /// a rule's memory, which daughters copy and checkpoints carry.
     #[getter]
