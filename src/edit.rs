@@ -316,11 +316,30 @@ mod tests {
                 let point = step_to_point(&mut ruled, false, Some(&rules as &dyn Rules)).unwrap();
                 let acted = act_at_point(&mut ruled, point, Some(&mut rules));
                 assert!(acted.rule_error.is_none());
-                assert_eq!(plain.tissue.checksum(), ruled.tissue.checksum());
+                // Positions at every step; velocities where both are a
+                // step's end (a step that skips the contacts runs its kicks
+                // ahead, and a rule point records them).
+                let pos = |s: &Simulation| {
+                    s.tissue
+                        .pos
+                        .iter()
+                        .map(|p| p.to_array())
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(pos(&plain), pos(&ruled));
+                if plain.settled() && ruled.settled() {
+                    assert_eq!(plain.tissue.checksum(), ruled.tissue.checksum());
+                }
             }
             assert!(rules.calls >= 600 / every);
+            plain.settle();
+            ruled.settle();
+            assert_eq!(plain.tissue.checksum(), ruled.tissue.checksum());
         }
-        assert!(plain.n_cells() > grow().n_cells() * 11 / 10, "it grew past a re-sort");
+        assert!(
+            plain.n_cells() > grow().n_cells() * 11 / 10,
+            "it grew past a re-sort"
+        );
     }
 
     #[test]
