@@ -4,7 +4,6 @@ use crate::convert::{array, json_to_py, set_args, str_array, xy_array};
 use crate::rules::{CellData, PyRules, Rule};
 use crate::{BlowUp, load, pool};
 use cedem::edit::CellEdit;
-use cedem::forces::Contacts;
 use cedem::measure::{self, Frame};
 use cedem::model::Model;
 use cedem::runner::{act_at_point, step_to_point};
