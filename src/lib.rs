@@ -33,6 +33,7 @@ pub mod neighbours;
 pub mod orientation;
 pub mod output;
 pub mod random;
+pub mod rules;
 pub mod runner;
 pub mod selfcheck;
 pub mod simd;
