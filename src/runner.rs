@@ -4,7 +4,6 @@
 
 use crate::checkpoint::{self, Schedule, Status};
 use crate::config::{ConfigError, Scenario};
-use crate::forces::Contacts;
 use crate::lock::{self, DirLock};
 use crate::measure::{self, Frame};
 use crate::model::Domain;
@@ -13,6 +12,8 @@ use crate::output::record::FrameRecord;
 use crate::output::render::{RenderOptions, render_png};
 use crate::output::tables::{self, CellFrames};
 use crate::output::vtk::{self, Series};
+use crate::rules::check_rules;
+pub use crate::rules::{Acted, Point, RULES_FILE, Rules, act_at_point, step_to_point};
 use crate::simulation::{BlowUp, Simulation};
 use serde_json::json;
 use std::io::IsTerminal;
@@ -157,10 +158,20 @@ impl std::fmt::Display for ResumeError {
 
 /// Runs a validated scenario into `opts.out`.
 pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Report, RunError> {
+    run_with(scenario, opts, None)
+}
+
+/// [`run`] with rules called at their points ([`Rules`]); the directory
+/// records them in [`RULES_FILE`].
+pub fn run_with(
+    scenario: Scenario,
+    opts: &RunOptions,
+    rules: Option<&mut dyn Rules>,
+) -> Result<Report, RunError> {
     crate::simulation::resolve_kernel();
     let pool = pool(opts.threads)?;
     let threads = pool.current_num_threads();
-    pool.install(|| run_in_pool(scenario, opts, threads))
+    pool.install(|| run_in_pool(scenario, opts, threads, rules))
 }
 
 /// Continues the run in `opts.out` from its checkpoint (`cedem resume`):
@@ -172,10 +183,19 @@ pub fn run(scenario: Scenario, opts: &RunOptions) -> Result<Report, RunError> {
 /// `opts.force` and `opts.vtk` are ignored: the VTK series goes on if the
 /// run has one.
 pub fn resume(opts: &RunOptions) -> Result<Report, ResumeError> {
+    resume_with(opts, None)
+}
+
+/// [`resume`] with rules: refused unless they are the rules the run
+/// recorded ([`RULES_FILE`]), and without rules when it recorded some.
+pub fn resume_with(
+    opts: &RunOptions,
+    rules: Option<&mut dyn Rules>,
+) -> Result<Report, ResumeError> {
     crate::simulation::resolve_kernel();
     let pool = pool(opts.threads).map_err(ResumeError::Failed)?;
     let threads = pool.current_num_threads();
-    pool.install(|| resume_in_pool(opts, threads))
+    pool.install(|| resume_in_pool(opts, threads, rules))
 }
 
 /// The report of the finished run in `dir` when there is nothing to resume:
@@ -260,7 +280,12 @@ fn prepare_dir(out: &Path, force: bool) -> Result<DirLock, RunError> {
     Ok(held)
 }
 
-fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<Report, RunError> {
+fn run_in_pool(
+    scenario: Scenario,
+    opts: &RunOptions,
+    threads: usize,
+    rules: Option<&mut dyn Rules>,
+) -> Result<Report, RunError> {
     // Build the initial state before touching the disk: a scenario that
     // cannot start writes nothing.
     let sim = Simulation::new(scenario.clone())
@@ -272,6 +297,16 @@ fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<
         &out.join("scenario.toml"),
         tables::scenario_toml(&scenario)?.as_bytes(),
     )?;
+    let rules_file = out.join(RULES_FILE);
+    match &rules {
+        Some(r) => {
+            let text = serde_json::to_string_pretty(&r.record()).expect("JSON of plain values");
+            tables::write_atomic(&rules_file, (text + "\n").as_bytes())?;
+        }
+        None if rules_file.exists() => std::fs::remove_file(&rules_file)
+            .map_err(|e| format!("cannot remove {}: {e}", rules_file.display()))?,
+        None => {}
+    }
     let traj = Trajectory::create(&out.join("trajectory.gsd"), &sim.model)?;
     let series = tables::timeseries_header(&sim.model);
     let cell_frames = CellFrames::create(&out.join(tables::CELL_FRAMES_NAME))?;
@@ -282,6 +317,7 @@ fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<
     };
     let per_frame = PerFrame { cell_frames, vtk };
     let mut s = RunInProgress::new(opts, sim, traj, series, per_frame, Schedule::default());
+    s.rules = rules;
     s.record()?;
     s.schedule.frames = 1;
     s.schedule.last_frame_step = 0;
@@ -305,7 +341,11 @@ fn run_in_pool(scenario: Scenario, opts: &RunOptions, threads: usize) -> Result<
     Ok(s.finish(ran, threads, None)?)
 }
 
-fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeError> {
+fn resume_in_pool(
+    opts: &RunOptions,
+    threads: usize,
+    rules: Option<&mut dyn Rules>,
+) -> Result<Report, ResumeError> {
     let dir = &opts.out;
     let refused = ResumeError::Refused;
     if !dir.is_dir() {
@@ -349,6 +389,7 @@ fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeErr
         );
     }
     check_scenario_file(dir, &ck.scenario)?;
+    check_rules(dir, rules.as_deref()).map_err(refused)?;
     let (sim, status, schedule, series) = ck.into_parts();
     let traj_path = dir.join("trajectory.gsd");
     checkpoint::trajectory::truncate(&traj_path, schedule.frames, schedule.last_frame_step)
@@ -360,6 +401,7 @@ fn resume_in_pool(opts: &RunOptions, threads: usize) -> Result<Report, ResumeErr
     let traj = Trajectory::open_append(&traj_path).map_err(refused)?;
     let resumed_from = sim.tissue.step;
     let mut s = RunInProgress::new(opts, sim, traj, series, per_frame, schedule);
+    s.rules = rules;
     s.last_checkpoint = Some((s.sim.tissue.step, s.sim.tissue.time));
     let ran = match status {
         Status::Running | Status::Interrupted => s.drive().map_err(ResumeError::Failed)?,
@@ -510,8 +552,12 @@ impl Ran {
 }
 
 /// One run in progress: the simulation and what the outputs need.
-struct RunInProgress<'a> {
+struct RunInProgress<'a, 'r> {
     opts: &'a RunOptions,
+    /// The rules called at their points ([`Rules`]).
+    rules: Option<&'r mut dyn Rules>,
+    /// The error of a rule that stopped the run.
+    rule_error: Option<String>,
     sim: Simulation,
     /// `None` once a write failed: the file is never touched again.
     traj: Option<Trajectory>,
@@ -527,7 +573,7 @@ struct RunInProgress<'a> {
     last_checkpoint: Option<(u64, f64)>,
 }
 
-impl<'a> RunInProgress<'a> {
+impl<'a, 'r> RunInProgress<'a, 'r> {
     fn new(
         opts: &'a RunOptions,
         sim: Simulation,
@@ -538,6 +584,8 @@ impl<'a> RunInProgress<'a> {
     ) -> Self {
         RunInProgress {
             opts,
+            rules: None,
+            rule_error: None,
             sim,
             traj: Some(traj),
             series,
@@ -698,14 +746,10 @@ impl<'a> RunInProgress<'a> {
                 || next.is_multiple_of(per_output)
                 || per_checkpoint.is_some_and(|k| next.is_multiple_of(k))
                 || next >= total;
-            let contacts = if observed {
-                Contacts::Record
-            } else {
-                Contacts::Skip
-            };
             let beads = self.sim.tissue.n_beads() as f64;
-            let check_due = match self.sim.advance(contacts) {
-                Ok(due) => due,
+            let rules = self.rules.as_deref().map(|r| r as &dyn Rules);
+            let point = match step_to_point(&mut self.sim, observed, rules) {
+                Ok(point) => point,
                 Err(b) => {
                     outcome = Outcome::BlewUp(b);
                     break;
@@ -740,10 +784,16 @@ impl<'a> RunInProgress<'a> {
             // before its checkpoint, which a resume continues from. A run
             // ends as its last interval ends: a check due at its last step
             // is left to what comes after.
-            if check_due && step < total {
-                let ev = self.sim.division_check();
-                if step == self.schedule.last_frame_step && (ev.divisions > 0 || ev.deaths > 0) {
+            if step < total {
+                let rules = self.rules.as_deref_mut().map(|r| r as &mut dyn Rules);
+                let acted = act_at_point(&mut self.sim, point, rules);
+                if step == self.schedule.last_frame_step && acted.changed {
                     self.checked_after_frame = true;
+                }
+                if let Some(e) = acted.rule_error {
+                    self.rule_error = Some(e);
+                    outcome = Outcome::Interrupted;
+                    break;
                 }
             }
             if let Some(k) = per_checkpoint
@@ -870,7 +920,7 @@ impl<'a> RunInProgress<'a> {
         let scenario = &sim.scenario;
         tables::write_atomic(
             &out.join("cells.csv"),
-            tables::cells_csv(&frame, &sim.model).as_bytes(),
+            tables::cells_csv(&frame, &sim.model, &sim.tissue).as_bytes(),
         )?;
         render_png(
             &out.join("final.png"),
@@ -882,6 +932,17 @@ impl<'a> RunInProgress<'a> {
         let (status, message) = match &ran.outcome {
             Outcome::Completed => ("completed", None),
             Outcome::Confluent => ("confluent", None),
+            Outcome::Interrupted if self.rule_error.is_some() => (
+                "rule_failed",
+                Some(format!(
+                    "a rule failed at t = {:.6} (step {}): {}; the outputs hold the state as \
+                     the rules left it; continue with `cedem.resume(\"{}\", rules=[...])`",
+                    sim.tissue.time,
+                    sim.tissue.step,
+                    self.rule_error.as_deref().unwrap_or(""),
+                    out.display()
+                )),
+            ),
             Outcome::Interrupted => (
                 "interrupted",
                 Some(format!(

@@ -82,6 +82,12 @@ pub struct Simulation {
     /// How the lane loops fetch, and why ([`Simulation::fetch_choice`]);
     /// `None` until the first neighbour build.
     fetch: Option<FetchChoice>,
+    /// The cell count before the first change of the cells (a division, a
+    /// death, a rule's edit) not yet put in order ([`Simulation::apply_changes`]).
+    pub(crate) changed_from: Option<usize>,
+    /// Whether the forces and the list are those of the changed cells
+    /// ([`Simulation::refresh_changes`]) with no edit since.
+    pub(crate) refreshed: bool,
 }
 
 /// Chooses and checks the SIMD level of this process once
@@ -145,6 +151,8 @@ impl Simulation {
             contacts_at: tissue_step,
             owed: Kicks::Opening,
             fetch: None,
+            changed_from: None,
+            refreshed: false,
         }
     }
 
@@ -200,8 +208,14 @@ impl Simulation {
 
     /// After a topology change: rebuild the list and recompute forces.
     fn refresh(&mut self) {
+        self.refresh_folding(true);
+    }
+
+    /// [`Simulation::refresh`], folding the cells into a periodic box first
+    /// or not.
+    fn refresh_folding(&mut self, fold: bool) {
         self.settle();
-        if self.model.domain.kind == DomainKind::Periodic {
+        if fold && self.model.domain.kind == DomainKind::Periodic {
             self.tissue.fold_into_box(self.model.domain.size);
         }
         self.rebuild_list();
@@ -532,6 +546,15 @@ impl Simulation {
 
     /// Divides and removes cells as due; rebuilds the list if anything changed.
     pub fn division_check(&mut self) -> Events {
+        let ev = self.divide_and_remove();
+        self.apply_changes();
+        ev
+    }
+
+    /// The divisions and deaths of a division check, without the list and
+    /// forces of the new cells: [`Simulation::apply_changes`] (or
+    /// [`Simulation::refresh_changes`] to read them first) follows.
+    pub fn divide_and_remove(&mut self) -> Events {
         // The new rings' beads take their velocities from the step's end.
         self.settle();
         let seed = self.scenario.run.seed;
@@ -543,17 +566,56 @@ impl Simulation {
         self.stats.failed_divisions += ev.failed;
         self.stats.deaths += ev.deaths;
         if ev.divisions > 0 || ev.deaths > 0 {
-            // Keep beads in spatial order as the tissue grows: re-sort each
-            // time the cell count passes a power of 1.1. The rule depends on
-            // the state only, so a resumed run sorts at the same checks.
-            let bucket = |n: usize| ((n.max(1) as f64).ln() / 1.1f64.ln()).floor() as i64;
-            if bucket(before) != bucket(self.tissue.n_cells()) {
-                let order = self.tissue.spatial_order(1.0);
-                self.tissue.reorder_cells(&order);
-            }
-            self.refresh();
+            self.changed(before);
         }
         ev
+    }
+
+    /// Notes a change of the cells, made from a state of `before` cells.
+    pub(crate) fn changed(&mut self, before: usize) {
+        self.changed_from.get_or_insert(before);
+        self.refreshed = false;
+    }
+
+    /// Gives the changed cells their list and forces (and contact forces)
+    /// for reading, without putting them in order or folding them into the
+    /// box (the order is taken from the centroids as they are): the state
+    /// that [`Simulation::apply_changes`] then completes.
+    pub fn refresh_changes(&mut self) {
+        if self.changed_from.is_some() && !self.refreshed {
+            self.refresh_folding(false);
+            self.refreshed = true;
+        }
+    }
+
+    /// After changes of the cells (divisions, deaths, edits): keeps the beads
+    /// in spatial order as the tissue grows, rebuilds the list and
+    /// recomputes the forces. Returns whether anything had changed.
+    pub fn apply_changes(&mut self) -> bool {
+        let Some(before) = self.changed_from.take() else {
+            return false;
+        };
+        // Re-sort each time the cell count passes a power of 1.1. The rule
+        // depends on the state only, so a resumed run sorts at the same
+        // checks.
+        let bucket = |n: usize| ((n.max(1) as f64).ln() / 1.1f64.ln()).floor() as i64;
+        let sort = bucket(before) != bucket(self.tissue.n_cells());
+        if sort {
+            let order = self.tissue.spatial_order(1.0);
+            self.tissue.reorder_cells(&order);
+        }
+        let periodic = self.model.domain.kind == DomainKind::Periodic;
+        // Refreshed for reading and unchanged since: only a cell folded
+        // back into the box needs the list and forces again.
+        let folded = !sort
+            && self.refreshed
+            && periodic
+            && self.tissue.fold_into_box(self.model.domain.size);
+        if sort || !self.refreshed || folded {
+            self.refresh();
+        }
+        self.refreshed = false;
+        true
     }
 
     fn blow_up(&self, displacement: f64) -> BlowUp {
