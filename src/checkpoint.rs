@@ -18,7 +18,7 @@
 //! ```text
 //! offset  size  field
 //! 0       8     magic "CEDEMCKP"
-//! 8       4     format version, u32 little-endian (this cedem writes 1)
+//! 8       4     format version, u32 little-endian (this cedem writes 2)
 //! 12      4     reserved, 0
 //! 16      8     payload length L, u64 little-endian
 //! 24      L     payload (below)
@@ -29,7 +29,8 @@
 //! format version, so a reader refuses a truncated, padded or corrupted
 //! file by its length and checksum before it reads a single field, and a
 //! checkpoint of another format version by its version with a message that
-//! says so. Payload of format 1, little-endian, strings as a u64 byte count
+//! says so. Payload of format 2 (format 1: the same without the polarity),
+//! little-endian, strings as a u64 byte count
 //! and UTF-8 bytes, `opt` as a u8 flag and a value slot that is always
 //! present:
 //!
@@ -39,7 +40,7 @@
 //! u64 N · N×[f64;2] pos · N×[f64;2] vel · N×[f64;2] force · N×[f64;2] contact
 //! u64 C · C× { u32 first bead · u32 end bead · u64 id · u16 type · u32 generation
 //!              · f64 birth time · opt u64 parent · u64 lineage · u8 can divide
-//!              · opt f64 collapsed since }
+//!              · opt f64 collapsed since · f64 polarity (format 2 on) }
 //! u64 divisions · u64 failed divisions · u64 deaths
 //! u64 list rebuilds · u64 list stride · u64 R · R×[f64;2] list reference positions
 //! u64 frames · u64 step of the last frame · opt f64 confluence time
@@ -69,7 +70,7 @@ use std::path::Path;
 /// First bytes of every checkpoint file.
 pub const MAGIC: [u8; 8] = *b"CEDEMCKP";
 /// The format version this cedem writes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// The oldest format version this cedem reads.
 pub const OLDEST_READABLE: u32 = 1;
 /// The checkpoint of a run, in its output directory.
@@ -82,7 +83,7 @@ const HEADER_LEN: usize = 24;
 /// Bytes after the payload: the checksum.
 const TRAILER_LEN: usize = 8;
 /// Bytes of one saved cell record.
-const CELL_BYTES: usize = 4 + 4 + 8 + 2 + 4 + 8 + 1 + 8 + 8 + 1 + 1 + 8;
+const CELL_BYTES: usize = 4 + 4 + 8 + 2 + 4 + 8 + 1 + 8 + 8 + 1 + 1 + 8 + 8;
 
 /// How the run stood when the checkpoint was written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -426,6 +427,7 @@ pub fn encode(
         o.u64(c.lineage);
         o.u8(c.can_divide as u8);
         o.opt_f64(c.collapsed_since);
+        o.f64(c.polarity);
     }
     o.u64(sim.stats.divisions);
     o.u64(sim.stats.failed_divisions);
@@ -539,7 +541,7 @@ impl<'a> In<'a> {
 /// the state (rings, types, ids, the schedule, the state checksum). Never
 /// panics and never allocates more than the input justifies.
 pub fn decode(bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
-    let (_version, payload) = unseal(bytes)?;
+    let (version, payload) = unseal(bytes)?;
     let mut r = In { b: payload, at: 0 };
     let written_by = r.str("the cedem version")?.to_string();
     let code = r.u8("the status")?;
@@ -594,6 +596,11 @@ pub fn decode(bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
             lineage: r.u64("a lineage")?,
             can_divide: r.flag("can_divide")?,
             collapsed_since: r.opt_f64("collapsed_since")?,
+            polarity: if version >= 2 {
+                r.finite("a polarity")?
+            } else {
+                0.0
+            },
         };
         if cell.type_id as usize >= model.types.len() {
             return corrupt(format!("cell {} has type {}", cell.id, cell.type_id));

@@ -1,5 +1,6 @@
 //! Initial states (MODEL.md §7): one cell, a row, a random mixture, a
-//! cluster of one type in a lattice of another. Each ring starts as a
+//! cluster of one type in a lattice of another, a lattice of types drawn at
+//! random (a confluent mixture). Each ring starts as a
 //! regular polygon.
 
 use crate::config::{DomainKind, InitialKind, Scenario};
@@ -79,7 +80,7 @@ pub fn build(s: &Scenario, model: &Model) -> Result<Tissue, InitialError> {
             }
         }
         InitialKind::RandomMixture => {
-            let types = mixture_types(s, model)?;
+            let types = mixture_types(s, model, s.initial.count)?;
             let mut rng = Stream::new(s.run.seed, Event::Placement, 0, 0);
             // Largest rings first, so that small ones fill the gaps.
             for (k, &t) in types.iter().enumerate() {
@@ -117,10 +118,21 @@ pub fn build(s: &Scenario, model: &Model) -> Result<Tissue, InitialError> {
                 }
             }
         }
-        InitialKind::ClusterInMatrix => {
-            let tm = type_of("initial.matrix_type", &ini.matrix_type)?;
-            let ti = type_of("initial.inclusion_type", &ini.inclusion_type)?;
-            let r = radius_of(tm).max(radius_of(ti));
+        InitialKind::ClusterInMatrix | InitialKind::LatticeMixture => {
+            let mixture = ini.kind == InitialKind::LatticeMixture;
+            let (tm, ti) = if mixture {
+                (0, 0)
+            } else {
+                (
+                    type_of("initial.matrix_type", &ini.matrix_type)?,
+                    type_of("initial.inclusion_type", &ini.inclusion_type)?,
+                )
+            };
+            let r = if mixture {
+                (0..model.types.len()).map(radius_of).fold(0.0, f64::max)
+            } else {
+                radius_of(tm).max(radius_of(ti))
+            };
             let want = if ini.spacing > 0.0 {
                 ini.spacing
             } else {
@@ -159,6 +171,12 @@ pub fn build(s: &Scenario, model: &Model) -> Result<Tissue, InitialError> {
                     placed.push((p, t));
                 }
             }
+            if mixture {
+                let types = mixture_types(s, model, placed.len())?;
+                for (site, t) in placed.iter_mut().zip(types) {
+                    site.1 = t;
+                }
+            }
         }
     }
     check_fit(&placed, ini.kind, model, &radius_of)?;
@@ -183,7 +201,7 @@ fn check_fit(
         InitialKind::Single => "initial.position",
         InitialKind::Row => "initial.count",
         InitialKind::RandomMixture => "initial.count",
-        InitialKind::ClusterInMatrix => "initial.spacing",
+        InitialKind::ClusterInMatrix | InitialKind::LatticeMixture => "initial.spacing",
     };
     let size = model.domain.size;
     // A single cell or a row is placed where the user says; the random
@@ -227,9 +245,9 @@ fn check_fit(
     Ok(())
 }
 
-/// The types of a random mixture, in placement order: exact counts by the
-/// largest-remainder rule, then shuffled by the seeded stream.
-fn mixture_types(s: &Scenario, model: &Model) -> Result<Vec<usize>, InitialError> {
+/// The types of `count` cells of a random mixture, in placement order: exact
+/// counts by the largest-remainder rule, then shuffled by the seeded stream.
+fn mixture_types(s: &Scenario, model: &Model, count: usize) -> Result<Vec<usize>, InitialError> {
     let ini = &s.initial;
     let total: f64 = ini.proportions.values().sum();
     let mut counts = Vec::new();
@@ -241,10 +259,10 @@ fn mixture_types(s: &Scenario, model: &Model) -> Result<Vec<usize>, InitialError
                 type_names(model)
             ),
         })?;
-        let exact = ini.count as f64 * p / total;
+        let exact = count as f64 * p / total;
         counts.push((t, exact.floor() as usize, exact - exact.floor()));
     }
-    let mut left = ini.count - counts.iter().map(|c| c.1).sum::<usize>();
+    let mut left = count - counts.iter().map(|c| c.1).sum::<usize>();
     let mut order: Vec<usize> = (0..counts.len()).collect();
     order.sort_by(|&a, &b| counts[b].2.total_cmp(&counts[a].2).then(a.cmp(&b)));
     for &k in &order {

@@ -6,6 +6,7 @@
 
 use crate::config::{Death, Division};
 use crate::division;
+use crate::forces::motility;
 use crate::model::Model;
 use crate::orientation;
 use crate::tissue::Tissue;
@@ -60,26 +61,29 @@ pub fn divide(tissue: &mut Tissue, model: &Model, rule: &Division, seed: u64) ->
             // dividing; the +n daughter is the bud.
             tissue.cells[c].can_divide = false;
             tissue.set_ring(c, &cut.minus.ring, &cut.minus.vel);
-            let bud = tissue.new_cell(
+            let mut bud = tissue.new_cell(
                 mother.type_id,
                 mother.generation + 1,
                 Some(mother.id),
                 Some(mother.lineage),
             );
+            bud.polarity = motility::daughter(&mother, bud.id, model, seed);
             tissue.push_cell(bud, &cut.plus.ring, &cut.plus.vel);
         } else {
-            let a = tissue.new_cell(
+            let mut a = tissue.new_cell(
                 mother.type_id,
                 mother.generation + 1,
                 Some(mother.id),
                 Some(mother.lineage),
             );
-            let b = tissue.new_cell(
+            let mut b = tissue.new_cell(
                 mother.type_id,
                 mother.generation + 1,
                 Some(mother.id),
                 Some(mother.lineage),
             );
+            a.polarity = motility::daughter(&mother, a.id, model, seed);
+            b.polarity = motility::daughter(&mother, b.id, model, seed);
             tissue.cells[c] = a;
             tissue.set_ring(c, &cut.minus.ring, &cut.minus.vel);
             tissue.push_cell(b, &cut.plus.ring, &cut.plus.vel);

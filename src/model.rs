@@ -22,6 +22,8 @@ pub struct TypeParams {
     pub division_area: f64,
     /// RGB colour.
     pub colour: [u8; 3],
+    /// Self-propulsion along the cell's polarity (`forces::motility`).
+    pub motility: crate::config::Motility,
 }
 
 /// The simulation domain (MODEL.md §7).
@@ -123,6 +125,7 @@ impl Model {
                 pressure: t.pressure,
                 division_area: t.division_area,
                 colour: crate::config::parse_colour(&t.colour).unwrap_or([128, 128, 128]),
+                motility: t.motility.clone(),
             })
             .collect();
         let nt = types.len();

@@ -17,6 +17,12 @@ pub enum Event {
     Placement = 3,
     /// Thermal noise of one bead at one step.
     Noise = 4,
+    /// Rotational noise of one cell's polarity at one step (motility).
+    Polarity = 5,
+    /// A cell's initial polarity (motility).
+    PolarityStart = 6,
+    /// The jitter of a daughter's polarity (motility).
+    PolarityJitter = 7,
 }
 
 #[inline]

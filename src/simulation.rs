@@ -88,7 +88,8 @@ impl Simulation {
     /// Sets up the initial state of a validated scenario.
     pub fn new(scenario: Scenario) -> Result<Simulation, InitialError> {
         let model = Model::from_scenario(&scenario);
-        let tissue = initial::build(&scenario, &model)?;
+        let mut tissue = initial::build(&scenario, &model)?;
+        forces::terms::start(&mut tissue, &model, scenario.run.seed);
         Ok(Self::from_state(scenario, model, tissue))
     }
 
@@ -376,6 +377,7 @@ impl Simulation {
         } else {
             Kick::Now
         };
+        forces::terms::advance(&mut self.tissue, &self.model, self.scenario.run.seed);
         self.update_pressures();
         let t = &mut self.tissue;
         self.owed = forces::compute_and_kick(

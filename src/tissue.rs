@@ -29,6 +29,9 @@ pub struct Cell {
     pub can_divide: bool,
     /// Since when the area has stayed below the death threshold.
     pub collapsed_since: Option<f64>,
+    /// Polarity angle `θ` [radians] of self-propulsion (`forces::motility`);
+    /// stays 0 in a run without motility.
+    pub polarity: f64,
 }
 
 /// The tissue: bead arrays and cells.
@@ -144,6 +147,7 @@ impl Tissue {
             lineage: lineage.unwrap_or(id),
             can_divide: true,
             collapsed_since: None,
+            polarity: 0.0,
         }
     }
 
@@ -290,7 +294,8 @@ impl Tissue {
     }
 
     /// A checksum of the full bead state (bits of positions and velocities,
-    /// cell records), to compare runs bit for bit.
+    /// cell records, and the polarities where some is not 0), to compare
+    /// runs bit for bit.
     pub fn checksum(&self) -> u64 {
         let mut h = crate::random::Hasher::new(0x5eed);
         for (p, v) in self.pos.iter().zip(&self.vel) {
@@ -303,6 +308,13 @@ impl Tissue {
             h.write(c.id);
             h.write(c.type_id as u64);
             h.write(c.generation as u64);
+        }
+        // The polarities only where motility set some (a run without it
+        // keeps every one at 0, and its checksum that of the state alone).
+        if self.cells.iter().any(|c| c.polarity != 0.0) {
+            for c in &self.cells {
+                h.write(c.polarity.to_bits());
+            }
         }
         h.finish()
     }

@@ -19,7 +19,9 @@
 //! | `snapshot.*` | the tissue, interpenetration regions light purple, crossing points purple |
 //! | `crossings.csv` | crossing membrane segments: cells and point |
 //! | `interfaces.csv` | interface loads by pair of types: load per unit length of interface and interface length per cell ([`super::interfaces`]) |
-//! | `analysis.json` | the frame's numbers: counts, means, coverage, fits, overlap area |
+//! | `msd.*`, `sisf.*` | over the run: mean squared displacement and self-intermediate scattering function of the cell centroids ([`super::motion`]; one CSV, `msd.csv`) |
+//! | `sorting.*` | over the run: share of side length between unlike cells per pair of types (plot), with mean shape index, clusters and radial index per type (CSV) |
+//! | `analysis.json` | the frame's numbers: counts, means, coverage, fits, overlap area; `motion`: the run-wide measures |
 //!
 //! `*` is `.png`, `.svg` and `.csv` (`snapshot` has no CSV: its numbers are
 //! the run's `cells.csv` and `crossings.csv`).
@@ -516,6 +518,7 @@ pub fn analyze(dir: &Path, out: &Path, opts: &AnalyzeOptions) -> Result<serde_js
             }),
         );
     }
+    let motion = super::motion::write(&run, out, &super::motion::shape_indices(&data.tissue))?;
     let summary = json!({
         "run": dir.display().to_string(),
         "frame": index,
@@ -533,6 +536,7 @@ pub fn analyze(dir: &Path, out: &Path, opts: &AnalyzeOptions) -> Result<serde_js
         "exchanges": exchanges,
         "force_fits": fits_json,
         "interfaces": loads_json,
+        "motion": motion,
         "map": { "bin": bin, "nx": smap.grid.nx, "ny": smap.grid.ny, "voids": smap.voids(), "smoothing_sigma_bins": opts.smooth_sigma },
     });
     write_atomic(

@@ -17,6 +17,7 @@ pub mod dist;
 pub mod epithelia;
 pub mod interfaces;
 pub mod maps;
+pub mod motion;
 pub mod overlap;
 pub mod read;
 pub mod render;

@@ -391,6 +391,7 @@ impl RunData {
                     lineage: c.lineage[k],
                     can_divide: true,
                     collapsed_since: None,
+                    polarity: 0.0,
                 })
                 .collect(),
             velocity: rec.velocity.iter().map(|v| DVec2::from(*v)).collect(),

@@ -338,6 +338,30 @@ pub const KEYS: &[Key] = &[
         "Division area `A_div`: a cell at least this large divides at the next check.",
     ),
     key("cell_type[].colour", "", Colour, "Colour in pictures."),
+    key(
+        "cell_type[].motility.push",
+        "force",
+        NonNegative,
+        "Self-propulsion (beyond the paper): push on each bead along the cell's polarity `(cos θ, sin θ)`; a free cell moves at `v0 = push / drag`; 0 = off.",
+    ),
+    key(
+        "cell_type[].motility.rotational_diffusion",
+        "1/time",
+        NonNegative,
+        "Rotational diffusion `D_r` of the polarity, `dθ = √(2 D_r) dW`; persistence time `1 / D_r`.",
+    ),
+    key(
+        "cell_type[].motility.alignment",
+        "1/time",
+        NonNegative,
+        "Rate `J` at which the polarity turns toward the cell's velocity, `dθ/dt = J sin(φ_v − θ)`; 0 = none.",
+    ),
+    key(
+        "cell_type[].motility.division_jitter",
+        "degrees",
+        NonNegative,
+        "Standard deviation of the Gaussian jitter a daughter adds to its mother's polarity.",
+    ),
     // [division]
     key(
         "division.interval",
@@ -453,8 +477,14 @@ pub const KEYS: &[Key] = &[
     key(
         "initial.kind",
         "",
-        Choice(&["single", "row", "random_mixture", "cluster_in_matrix"]),
-        "The initial state: one cell, a row, a random mixture without overlap, or a lattice with a disc inclusion.",
+        Choice(&[
+            "single",
+            "row",
+            "random_mixture",
+            "cluster_in_matrix",
+            "lattice_mixture",
+        ]),
+        "The initial state: one cell, a row, a random mixture without overlap, a lattice with a disc inclusion, or a lattice of types drawn at random in `proportions` (confluent).",
     ),
     key(
         "initial.area",
@@ -494,13 +524,13 @@ pub const KEYS: &[Key] = &[
         "initial.spacing",
         "length",
         NonNegative,
-        "Centre-to-centre spacing (`row`, `cluster_in_matrix`); 0 = touching rings plus `r_R`.",
+        "Centre-to-centre spacing (`row`, `cluster_in_matrix`, `lattice_mixture`); 0 = touching rings plus `r_R`.",
     ),
     key(
         "initial.proportions.<type>",
         "",
         NonNegative,
-        "Proportion of type `<type>` in a `random_mixture` (normalised; not all 0).",
+        "Proportion of type `<type>` in a `random_mixture` or `lattice_mixture` (normalised; not all 0).",
     ),
     key(
         "initial.matrix_type",
@@ -584,7 +614,10 @@ pub fn default_text(k: &Key) -> String {
     });
     let (scenario, cell_type) = (&*SCENARIO, &*CELL_TYPE);
     let value = if let Some(field) = k.key.strip_prefix("cell_type[].") {
-        cell_type.get(field).cloned()
+        field
+            .split('.')
+            .try_fold(cell_type, |v, seg| v.get(seg))
+            .cloned()
     } else if k.key == "contact.pair[].types" {
         return "— (required)".into();
     } else if k.key == "initial.proportions.<type>" {

@@ -221,6 +221,39 @@ pub struct CellType {
     pub division_area: f64,
     /// Colour in pictures, `#rrggbb`.
     pub colour: String,
+    /// Self-propulsion along a polarity (beyond the paper; off by default).
+    pub motility: Motility,
+}
+
+/// A cell type's self-propulsion (`[cell_type.motility]`): every bead of a
+/// cell is pushed along the cell's polarity `(cos θ, sin θ)`, and `θ`
+/// diffuses (`forces::motility`). Off while `push` is 0.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Motility {
+    /// Push on each bead along the polarity [force]; 0 = off. A free cell
+    /// moves at `v0 = push / drag`.
+    pub push: f64,
+    /// Rotational diffusion `D_r` of the polarity [1/time]: `dθ = √(2 D_r) dW`;
+    /// the persistence time is `1 / D_r`.
+    pub rotational_diffusion: f64,
+    /// Rate `J` at which the polarity turns toward the cell's velocity
+    /// [1/time]: `dθ/dt = J sin(φ_v − θ)`; 0 = none.
+    pub alignment: f64,
+    /// Standard deviation of the Gaussian jitter a daughter adds to its
+    /// mother's polarity [degrees].
+    pub division_jitter: f64,
+}
+
+impl Default for Motility {
+    fn default() -> Self {
+        Motility {
+            push: 0.0,
+            rotational_diffusion: 1.0,
+            alignment: 0.0,
+            division_jitter: 10.0,
+        }
+    }
 }
 
 impl CellType {
@@ -233,6 +266,7 @@ impl CellType {
             pressure: 31.1,
             division_area: 1.0,
             colour: "#d62728".into(),
+            motility: Motility::default(),
         }
     }
     /// The paper's Type2: soft, high growth potential (blue).
@@ -423,13 +457,16 @@ pub enum InitialKind {
     RandomMixture,
     /// A hexagonal lattice of `matrix_type` with a disc of `inclusion_type`.
     ClusterInMatrix,
+    /// A hexagonal lattice that tiles the box, each site's type drawn at
+    /// random in `proportions` (a confluent mixture).
+    LatticeMixture,
 }
 
 /// The initial state. Each ring starts as a regular polygon of area `area`.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Initial {
-    /// `single`, `row`, `random_mixture` or `cluster_in_matrix`.
+    /// `single`, `row`, `random_mixture`, `cluster_in_matrix` or `lattice_mixture`.
     pub kind: InitialKind,
     /// Area of each initial ring [length²]; 0 = the rest area of its type.
     pub area: f64,
@@ -443,7 +480,7 @@ pub struct Initial {
     pub count: usize,
     /// Centre-to-centre spacing (`row`, `cluster_in_matrix`) [length]; 0 = touching rings plus `r_R`.
     pub spacing: f64,
-    /// Type proportions for `random_mixture`, e.g. `{ stiff = 0.5, soft = 0.5 }`.
+    /// Type proportions for `random_mixture` and `lattice_mixture`, e.g. `{ stiff = 0.5, soft = 0.5 }`.
     pub proportions: std::collections::BTreeMap<String, f64>,
     /// Matrix type (`cluster_in_matrix`).
     pub matrix_type: String,

@@ -170,6 +170,23 @@ pub fn validate(s: &Scenario) -> Vec<Problem> {
             t.division_area,
             "the division area A_div",
         );
+        let m = &t.motility;
+        c.non_negative(&key("motility.push"), m.push, "the push");
+        c.non_negative(
+            &key("motility.rotational_diffusion"),
+            m.rotational_diffusion,
+            "the rotational diffusion D_r",
+        );
+        c.non_negative(
+            &key("motility.alignment"),
+            m.alignment,
+            "the alignment rate",
+        );
+        c.non_negative(
+            &key("motility.division_jitter"),
+            m.division_jitter,
+            "the division jitter",
+        );
         if super::parse_colour(&t.colour).is_none() {
             c.fail(
                 key("colour"),
@@ -305,8 +322,8 @@ pub fn validate(s: &Scenario) -> Vec<Problem> {
                 c.fail("initial.count", "a row needs at least one cell");
             }
         }
-        InitialKind::RandomMixture => {
-            if ini.count == 0 {
+        InitialKind::RandomMixture | InitialKind::LatticeMixture => {
+            if ini.count == 0 && ini.kind == InitialKind::RandomMixture {
                 c.fail("initial.count", "a mixture needs at least one cell");
             }
             if ini.proportions.is_empty() {

@@ -181,6 +181,9 @@ pub fn quick_overrides(base: &Scenario, scale: Scale) -> Vec<String> {
                 ((base.initial.count as f64 * 0.25).round() as usize).max(4)
             ));
         }
+        InitialKind::LatticeMixture => {
+            o.push(format!("domain.size=[{:?},{:?}]", 0.6 * lx, 0.6 * ly));
+        }
         InitialKind::ClusterInMatrix => {
             o.push(format!("domain.size=[{:?},{:?}]", 0.6 * lx, 0.6 * ly));
             o.push(format!(

@@ -16,8 +16,10 @@ pub mod drag;
 mod four;
 pub mod friction;
 pub mod lanes;
+pub mod motility;
 pub mod noise;
 pub mod pressure;
+pub mod terms;
 pub mod walls;
 #[cfg(target_arch = "x86_64")]
 mod wide;
@@ -234,10 +236,11 @@ pub(super) struct FusedKick {
 }
 
 /// Whether some bead's force depends on another bead's velocity (friction,
-/// bond damping): the closing half kick is then a pass of its own after the
-/// forces ([`compute_and_kick`]).
+/// bond damping), or a registered term adds to the forces after the fused
+/// loops ([`terms`]): the closing half kick is then a pass of its own after
+/// the forces ([`compute_and_kick`]).
 fn velocity_coupled(model: &Model, terms: Terms) -> bool {
-    model.bond_damping != 0.0 || friction_active(model, terms)
+    model.bond_damping != 0.0 || friction_active(model, terms) || terms::active(model)
 }
 
 /// Whether friction acts between some pair of types.
@@ -471,6 +474,17 @@ fn kernel(
     match kick {
         None => {
             let vel = &*vel;
+            let registered = terms::active(model).then_some(terms::Beads {
+                pos,
+                vel,
+                bead_cell,
+                bead_type,
+                rings,
+                cells,
+                model,
+                seed,
+                step,
+            });
             #[cfg(target_arch = "x86_64")]
             let e = wide::Eight {
                 vel: flat(vel),
@@ -491,7 +505,11 @@ fn kernel(
                             let i = i0 + k;
                             (f_out[k], c_out[k]) = bead(i, vel[i], Some(vel));
                         }
-                    })
+                    });
+                    // The registered terms, in a scalar pass over the chunk.
+                    if let Some(b) = &registered {
+                        terms::add(b, i0, f_out);
+                    }
                 });
         }
         Some(fused) => {
