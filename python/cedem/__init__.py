@@ -211,6 +211,14 @@ class Run:
         ``neighbours`` column (docs/analysis.md)."""
         return self._traj.topology(int(i))
 
+    def motion(self):
+        """The run-wide motion and sorting measures (docs/analysis.md, "Motion,
+        shape and sorting"), a dict: ``lags``, ``msd``, ``fs`` (self-intermediate
+        scattering at wave number ``q``), ``diffusion``, ``effective_diffusion``,
+        and ``sorting`` (per frame read: ``time``, ``mean_shape_index``,
+        ``unlike_share``, ``clusters``, ``radial_index``)."""
+        return self._traj.motion()
+
     def exchanges(self):
         """Every frame's ``time``, ``cells`` and ``mean_sides``, with the
         neighbour exchanges (``t1``; ``lost`` and ``gained`` sides),

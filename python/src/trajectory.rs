@@ -171,6 +171,17 @@ impl Trajectory {
         json_to_py(py, &cedem::analysis::epithelia::summary(&t))
     }
 
+    /// The run-wide motion and sorting measures (docs/analysis.md, "Motion,
+    /// shape and sorting") as a dict: ``lags``, ``msd`` and ``fs`` (the
+    /// self-intermediate scattering function at ``q``), ``diffusion`` and
+    /// ``effective_diffusion`` (over a free cell's), and ``sorting``, per
+    /// frame read: ``time``, ``mean_shape_index``, ``unlike_share`` (per
+    /// pair of types), ``clusters`` (sizes per type), ``radial_index``.
+    fn motion<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let m = cedem::analysis::motion::measures_json(&self.run).map_err(PyOSError::new_err)?;
+        json_to_py(py, &m)
+    }
+
     /// Every frame's ``time``, ``cells`` and ``mean_sides``, and what
     /// changed since the frame before: ``lost`` and ``gained`` sides between
     /// cells present in both, ``t1`` (neighbour exchanges, the smaller of

@@ -308,22 +308,65 @@ pub fn sorting(tissue: &Tissue, model: &Model) -> Sorting {
 /// The most frames the run-wide measures read (evenly strided beyond).
 pub const MAX_FRAMES: usize = 200;
 
-/// Writes the motion and sorting measures of `run` into `out` (`msd.csv`,
-/// `msd.*`, `sisf.*`, `sorting.csv`, `sorting.*`) and returns their summary
-/// for `analysis.json`; `shape` are the analysed frame's cells' shape
-/// indices.
-pub fn write(run: &RunData, out: &Path, shape: &[f64]) -> Result<serde_json::Value, String> {
+/// The run-wide measures of `run`: the frames read, the cell size `ℓ`, the
+/// motion at `q = 2π/ℓ` and the sorting measures of each frame read.
+pub fn measures(run: &RunData) -> Result<(Vec<usize>, f64, Motion, Vec<Sorting>), String> {
     let frames = regular_frames(run, MAX_FRAMES)?;
     let tr = tracks(run, &frames)?;
-    let model = &run.model;
     let first = run.tissue(frames[0])?;
     let mean_area = (0..first.n_cells())
         .map(|c| first.area(c).abs())
         .sum::<f64>()
         / first.n_cells().max(1) as f64;
     let ell = mean_area.sqrt();
-    let q = std::f64::consts::TAU / ell;
-    let m = motion(&tr, q);
+    let m = motion(&tr, std::f64::consts::TAU / ell);
+    let mut series = Vec::with_capacity(frames.len());
+    for &f in &frames {
+        series.push(sorting(&run.tissue(f)?, &run.model));
+    }
+    Ok((frames, ell, m, series))
+}
+
+/// [`measures`] as JSON (for Python): `lags`, `msd`, `fs`, `q`, `diffusion`,
+/// `effective_diffusion`, and per frame read `sorting`: `time`,
+/// `mean_shape_index`, `unlike_share` (per pair: `types`, `share`),
+/// `clusters` and `radial_index` per type.
+pub fn measures_json(run: &RunData) -> Result<serde_json::Value, String> {
+    let (_, _, m, series) = measures(run)?;
+    let model = &run.model;
+    let name = |t: u16| model.types[t as usize].name.clone();
+    let num = |x: f64| if x.is_nan() { json!(null) } else { json!(x) };
+    let sorting: Vec<serde_json::Value> = series
+        .iter()
+        .map(|s| {
+            json!({
+                "time": s.time,
+                "mean_shape_index": num(s.mean_shape_index),
+                "unlike_share": s.unlike_share.iter().map(|((a, b), v)| json!({"types": [name(*a), name(*b)], "share": num(*v)})).collect::<Vec<_>>(),
+                "clusters": (0..model.types.len()).map(|t| (name(t as u16), json!(s.clusters[t]))).collect::<serde_json::Map<_, _>>(),
+                "radial_index": (0..model.types.len()).map(|t| (name(t as u16), num(s.radial[t]))).collect::<serde_json::Map<_, _>>(),
+            })
+        })
+        .collect();
+    Ok(json!({
+        "lags": m.lags,
+        "msd": m.msd,
+        "fs": m.fs,
+        "q": m.q,
+        "diffusion": num(m.diffusion),
+        "effective_diffusion": free_diffusion(model).map(|d0| num(m.diffusion / d0)),
+        "sorting": sorting,
+    }))
+}
+
+/// Writes the motion and sorting measures of `run` into `out` (`msd.csv`,
+/// `msd.*`, `sisf.*`, `sorting.csv`, `sorting.*`) and returns their summary
+/// for `analysis.json`; `shape` are the analysed frame's cells' shape
+/// indices.
+pub fn write(run: &RunData, out: &Path, shape: &[f64]) -> Result<serde_json::Value, String> {
+    let (frames, ell, m, series) = measures(run)?;
+    let model = &run.model;
+    let q = m.q;
     let mut csv = String::from("lag,msd,fs\n");
     for k in 0..m.lags.len() {
         writeln!(csv, "{},{},{}", m.lags[k], m.msd[k], m.fs[k]).unwrap();
@@ -356,10 +399,6 @@ pub fn write(run: &RunData, out: &Path, shape: &[f64]) -> Result<serde_json::Val
 
     // Sorting over time.
     let nt = model.types.len();
-    let mut series: Vec<Sorting> = Vec::with_capacity(frames.len());
-    for &f in &frames {
-        series.push(sorting(&run.tissue(f)?, model));
-    }
     let name = |t: u16| model.types[t as usize].name.clone();
     let mut csv = String::from("time,mean_shape_index");
     if let Some(s) = series.first() {
