@@ -151,8 +151,12 @@ fn every_scenario_runs_briefly_and_writes_its_outputs() {
         ] {
             assert!(sum.get(k).is_some(), "{name}: summary lacks {k}");
         }
-        assert_eq!(sum["steps"], 300, "{name}");
         let resolved = std::fs::read_to_string(out.join("scenario.toml")).unwrap();
+        // 0.03 of simulated time in steps of the scenario's dt.
+        let dt = toml::from_str::<toml::Table>(&resolved).unwrap()["run"]["dt"]
+            .as_float()
+            .unwrap();
+        assert_eq!(sum["steps"], (0.03 / dt).round() as u64, "{name}");
         assert!(
             resolved.contains("duration = 0.03"),
             "{name}: override not in the resolved scenario"
