@@ -19,6 +19,7 @@ pub mod lanes;
 pub mod motility;
 pub mod noise;
 pub mod pressure;
+pub mod term;
 pub mod terms;
 pub mod walls;
 #[cfg(target_arch = "x86_64")]

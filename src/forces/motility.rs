@@ -29,7 +29,7 @@
 //! deviation `division_jitter` ([`Event::PolarityJitter`], keyed by the
 //! daughter's id).
 
-use super::terms::{Beads, Term};
+use super::term::{Beads, Term};
 use crate::config::Motility as Params;
 use crate::model::Model;
 use crate::random::{Event, Stream};
