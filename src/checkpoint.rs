@@ -18,7 +18,7 @@
 //! ```text
 //! offset  size  field
 //! 0       8     magic "CEDEMCKP"
-//! 8       4     format version, u32 little-endian (this cedem writes 1)
+//! 8       4     format version, u32 little-endian (this cedem writes 2)
 //! 12      4     reserved, 0
 //! 16      8     payload length L, u64 little-endian
 //! 24      L     payload (below)
@@ -29,7 +29,9 @@
 //! format version, so a reader refuses a truncated, padded or corrupted
 //! file by its length and checksum before it reads a single field, and a
 //! checkpoint of another format version by its version with a message that
-//! says so. Payload of format 1, little-endian, strings as a u64 byte count
+//! says so. Payload of format 2 (format 1: the same without the polarity
+//! and the rules' section),
+//! little-endian, strings as a u64 byte count
 //! and UTF-8 bytes, `opt` as a u8 flag and a value slot that is always
 //! present:
 //!
@@ -39,7 +41,7 @@
 //! u64 N · N×[f64;2] pos · N×[f64;2] vel · N×[f64;2] force · N×[f64;2] contact
 //! u64 C · C× { u32 first bead · u32 end bead · u64 id · u16 type · u32 generation
 //!              · f64 birth time · opt u64 parent · u64 lineage · u8 can divide
-//!              · opt f64 collapsed since }
+//!              · opt f64 collapsed since · f64 polarity (format 2 on) }
 //! u64 divisions · u64 failed divisions · u64 deaths
 //! u64 list rebuilds · u64 list stride · u64 R · R×[f64;2] list reference positions
 //! u64 frames · u64 step of the last frame · opt f64 confluence time
@@ -84,7 +86,7 @@ const HEADER_LEN: usize = 24;
 /// Bytes after the payload: the checksum.
 const TRAILER_LEN: usize = 8;
 /// Bytes of one saved cell record.
-const CELL_BYTES: usize = 4 + 4 + 8 + 2 + 4 + 8 + 1 + 8 + 8 + 1 + 1 + 8;
+const CELL_BYTES: usize = 4 + 4 + 8 + 2 + 4 + 8 + 1 + 8 + 8 + 1 + 1 + 8 + 8;
 
 /// How the run stood when the checkpoint was written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -428,6 +430,7 @@ pub fn encode(
         o.u64(c.lineage);
         o.u8(c.can_divide as u8);
         o.opt_f64(c.collapsed_since);
+        o.f64(c.polarity);
     }
     o.u64(sim.stats.divisions);
     o.u64(sim.stats.failed_divisions);
@@ -608,6 +611,11 @@ pub fn decode(bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
             pressure_factor: 1.0,
             stiffness_factor: 1.0,
             user: Vec::new(),
+            polarity: if version >= 2 {
+                r.finite("a polarity")?
+            } else {
+                0.0
+            },
         };
         if cell.type_id as usize >= model.types.len() {
             return corrupt(format!("cell {} has type {}", cell.id, cell.type_id));

@@ -6,6 +6,7 @@
 
 use crate::config::{Death, Division};
 use crate::division;
+use crate::forces::motility;
 use crate::model::Model;
 use crate::orientation;
 use crate::tissue::{Cell, Tissue};
@@ -78,11 +79,14 @@ pub fn divide_these(
             // dividing; the +n daughter is the bud.
             tissue.cells[c].can_divide = false;
             tissue.set_ring(c, &cut.minus.ring, &cut.minus.vel);
-            let bud = daughter(tissue, &mother);
+            let mut bud = daughter(tissue, &mother);
+            bud.polarity = motility::daughter(&mother, bud.id, model, seed);
             tissue.push_cell(bud, &cut.plus.ring, &cut.plus.vel);
         } else {
-            let a = daughter(tissue, &mother);
-            let b = daughter(tissue, &mother);
+            let mut a = daughter(tissue, &mother);
+            let mut b = daughter(tissue, &mother);
+            a.polarity = motility::daughter(&mother, a.id, model, seed);
+            b.polarity = motility::daughter(&mother, b.id, model, seed);
             tissue.cells[c] = a;
             tissue.set_ring(c, &cut.minus.ring, &cut.minus.vel);
             tissue.push_cell(b, &cut.plus.ring, &cut.plus.vel);

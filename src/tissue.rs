@@ -38,6 +38,9 @@ pub struct Cell {
     /// The cell's values of the user columns ([`Tissue::user_names`]), in
     /// their order; copied to daughters.
     pub user: Vec<f64>,
+    /// Polarity angle `θ` [radians] of self-propulsion (`forces::motility`);
+    /// stays 0 in a run without motility.
+    pub polarity: f64,
 }
 
 /// The tissue: bead arrays and cells.
@@ -159,6 +162,7 @@ impl Tissue {
             pressure_factor: 1.0,
             stiffness_factor: 1.0,
             user: vec![f64::NAN; self.user_names.len()],
+            polarity: 0.0,
         }
     }
 
@@ -309,10 +313,10 @@ impl Tissue {
     }
 
     /// A checksum of the full bead state (bits of positions and velocities,
-    /// cell records: id, type, generation, and the pressure and stiffness
-    /// factors where either is not 1), to compare runs bit for bit. The
-    /// rules' memory (`collapsed_since`, the user columns) and `can_divide`
-    /// are not in it.
+    /// cell records: id, type, generation, the pressure and stiffness
+    /// factors where either is not 1, and the polarities where some is not
+    /// 0), to compare runs bit for bit. The rules' memory
+    /// (`collapsed_since`, the user columns) and `can_divide` are not in it.
     pub fn checksum(&self) -> u64 {
         let mut h = crate::random::Hasher::new(0x5eed);
         for (p, v) in self.pos.iter().zip(&self.vel) {
@@ -330,6 +334,13 @@ impl Tissue {
             if c.pressure_factor != 1.0 || c.stiffness_factor != 1.0 {
                 h.write(c.pressure_factor.to_bits());
                 h.write(c.stiffness_factor.to_bits());
+            }
+        }
+        // The polarities only where motility set some (a run without it
+        // keeps every one at 0, and its checksum that of the state alone).
+        if self.cells.iter().any(|c| c.polarity != 0.0) {
+            for c in &self.cells {
+                h.write(c.polarity.to_bits());
             }
         }
         h.finish()

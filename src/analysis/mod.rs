@@ -18,6 +18,7 @@ pub mod epithelia;
 pub mod fields;
 pub mod interfaces;
 pub mod maps;
+pub mod motion;
 pub mod overlap;
 pub mod parts;
 pub mod read;

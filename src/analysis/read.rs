@@ -394,6 +394,7 @@ impl RunData {
                     pressure_factor: 1.0,
                     stiffness_factor: 1.0,
                     user: Vec::new(),
+                    polarity: 0.0,
                 })
                 .collect(),
             velocity: rec.velocity.iter().map(|v| DVec2::from(*v)).collect(),
