@@ -752,16 +752,13 @@ mod tests {
         toml::to_string(&s).unwrap()
     }
 
-    /// The `--set` spelling and the key serde and validation report, for a
-    /// generic key.
+    /// The `--set` spelling and the key an error reports, for a generic key:
+    /// the same (an error from a `--set` names the key as it was written).
     fn concrete(key: &str) -> (String, String) {
         if let Some(f) = key.strip_prefix("cell_type[].") {
-            (format!("cell_type.1.{f}"), format!("cell_type[1].{f}"))
+            (format!("cell_type.1.{f}"), format!("cell_type.1.{f}"))
         } else if let Some(f) = key.strip_prefix("contact.pair[].") {
-            (
-                format!("contact.pair.0.{f}"),
-                format!("contact.pair[0].{f}"),
-            )
+            (format!("contact.pair.0.{f}"), format!("contact.pair.0.{f}"))
         } else if key == "initial.proportions.<type>" {
             (
                 "initial.proportions.soft".into(),
