@@ -351,6 +351,9 @@ fn resume_in_pool(
     if !dir.is_dir() {
         return Err(refused(format!("{} is not a directory", dir.display())));
     }
+    // The rules first: a finished run resumed with other rules than it
+    // recorded is refused as well, not reported complete.
+    check_rules(dir, rules.as_deref()).map_err(refused)?;
     // A finished run: nothing to do, and no file touched (not even the
     // lock file's text), unless another process holds the directory.
     if lock::holder(dir).is_none()
@@ -389,7 +392,6 @@ fn resume_in_pool(
         );
     }
     check_scenario_file(dir, &ck.scenario)?;
-    check_rules(dir, rules.as_deref()).map_err(refused)?;
     let (sim, status, schedule, series) = ck.into_parts();
     let traj_path = dir.join("trajectory.gsd");
     checkpoint::trajectory::truncate(&traj_path, schedule.frames, schedule.last_frame_step)

@@ -87,7 +87,7 @@ def lognormal(sim):
 def test_kill_9_then_resume_with_the_same_rules_gives_the_bits_of_one_run(tmp_path):
     scenario = {**DYING, "run.duration": 0.6, "run.checkpoint_interval": 0.03}
     whole = cedem.run(INCLUSION, tmp_path / "whole", overrides=scenario, rules=[lognormal])
-    factors = np.loadtxt(tmp_path / "whole" / "cells.csv", delimiter=",", skiprows=1, usecols=15)
+    factors = column(tmp_path / "whole" / "cells.csv", "pressure_factor")
     assert np.ptp(factors) > 0.1, "the rule drew factors"
     script = tmp_path / "go.py"
     script.write_text(
@@ -229,12 +229,18 @@ def example(name, *args, cwd):
     )
 
 
+def column(path, name):
+    """The column `name` of a cells.csv, by its header."""
+    header = path.read_text().splitlines()[0].split(",")
+    return np.loadtxt(path, delimiter=",", skiprows=1, usecols=header.index(name))
+
+
 def test_example_drug(tmp_path):
     pytest.importorskip("matplotlib")
     r = example("rule_drug.py", tmp_path / "drug", "--small", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "drug" / "tumour_growth.png").read_bytes()[:4] == b"\x89PNG"
-    factors = np.loadtxt(tmp_path / "drug" / "drug" / "cells.csv", delimiter=",", skiprows=1, usecols=16)
+    factors = column(tmp_path / "drug" / "drug" / "cells.csv", "stiffness_factor")
     assert np.any(factors == 0.5)
     assert "without the drug" in r.stdout
 
@@ -256,5 +262,5 @@ def test_example_contact_inhibition(tmp_path):
 def test_example_lognormal(tmp_path):
     r = example("rule_lognormal.py", tmp_path / "l", "--small", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    factors = np.loadtxt(tmp_path / "l" / "cells.csv", delimiter=",", skiprows=1, usecols=15)
+    factors = column(tmp_path / "l" / "cells.csv", "pressure_factor")
     assert np.ptp(factors) > 0.1 and np.all(factors > 0)
