@@ -13,7 +13,9 @@
 //! `description`). A run that has not
 //! finished has its summary columns empty. `resumed_from_step` is left out:
 //! it says how a run was driven, not what it gave, and differs between a
-//! run resumed after a kill and the same run done in one go. Rows are in
+//! run resumed after a kill and the same run done in one go; so is
+//! `kernel` (which loops ran and the fetch's timings: facts of the
+//! machine, which change no bit and differ from run to run). Rows are in
 //! grid order (the first grid key varying slowest), then seed order.
 
 use super::plan::Plan;
@@ -134,6 +136,7 @@ fn summary_columns(plan: &Plan, rows: &[Row]) -> Vec<String> {
     for row in rows {
         for (k, _) in &row.summary {
             let taken = LEFT_OUT.contains(&k.as_str())
+                || k.starts_with("kernel.")
                 || k == "message"
                 || plan.spec.grid.iter().any(|a| &a.key == k)
                 || cols.contains(k);
