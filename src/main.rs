@@ -464,9 +464,12 @@ fn main() -> ExitCode {
                 stop,
                 vtk: false,
             };
-            if cedem::lock::holder(&dir).is_none()
-                && let Some(report) = runner::finished(&dir)
-            {
+            let finished = if cedem::lock::holder(&dir).is_none() {
+                runner::finished_checked(&dir, None)
+            } else {
+                Ok(None)
+            };
+            if let Ok(Some(report)) = &finished {
                 let sum = &report.summary;
                 tracing::info!(
                     "{}: the run is complete ({} at t = {:.4}, step {}, {} cells): nothing to \
@@ -479,7 +482,11 @@ fn main() -> ExitCode {
                 );
                 return exit_status(&report.outcome, &dir);
             }
-            match runner::resume(&opts) {
+            let resumed = match finished {
+                Err(e) => Err(e),
+                Ok(_) => runner::resume(&opts),
+            };
+            match resumed {
                 Ok(report) => {
                     let sum = &report.summary;
                     tracing::info!(

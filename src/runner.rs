@@ -206,6 +206,29 @@ pub fn resume_with(
 /// complete); `None` otherwise, also for a finished run stopped while it
 /// wrote its final outputs, which a resume writes again.
 pub fn finished(dir: &Path) -> Option<Report> {
+    finished_state(dir).map(|(report, _)| report)
+}
+
+/// [`finished`], checked as a resume checks its directory: refused when
+/// the run recorded other rules than `rules` ([`check_rules`]) or its
+/// `scenario.toml` was edited since ([`check_scenario_file`]), as a resume
+/// of an unfinished run is. `cedem resume` and [`resume`] ask this first.
+pub fn finished_checked(
+    dir: &Path,
+    rules: Option<&dyn Rules>,
+) -> Result<Option<Report>, ResumeError> {
+    check_rules(dir, rules).map_err(ResumeError::Refused)?;
+    match finished_state(dir) {
+        Some((report, scenario)) => {
+            check_scenario_file(dir, &scenario)?;
+            Ok(Some(report))
+        }
+        None => Ok(None),
+    }
+}
+
+/// [`finished`] with the checkpoint's scenario.
+fn finished_state(dir: &Path) -> Option<(Report, Scenario)> {
     let ck = checkpoint::read(&dir.join(checkpoint::FILE_NAME)).ok()?;
     let (outcome, status) = match ck.status {
         Status::Completed => (Outcome::Completed, "completed"),
@@ -222,11 +245,14 @@ pub fn finished(dir: &Path) -> Option<Report> {
     let same = summary["status"] == status
         && summary["steps"] == ck.tissue.step
         && summary["checksum"] == format!("{checksum:016x}");
-    same.then_some(Report {
-        outcome,
-        summary,
-        checksum,
-    })
+    same.then_some((
+        Report {
+            outcome,
+            summary,
+            checksum,
+        },
+        ck.scenario,
+    ))
 }
 
 /// A pool of `threads` workers (0 = one per core), with an error for people.
@@ -351,13 +377,11 @@ fn resume_in_pool(
     if !dir.is_dir() {
         return Err(refused(format!("{} is not a directory", dir.display())));
     }
-    // The rules first: a finished run resumed with other rules than it
-    // recorded is refused as well, not reported complete.
-    check_rules(dir, rules.as_deref()).map_err(refused)?;
     // A finished run: nothing to do, and no file touched (not even the
-    // lock file's text), unless another process holds the directory.
+    // lock file's text), unless another process holds the directory; its
+    // rules and scenario file checked first, as on any resume.
     if lock::holder(dir).is_none()
-        && let Some(report) = finished(dir)
+        && let Some(report) = finished_checked(dir, rules.as_deref())?
     {
         return Ok(report);
     }
@@ -392,6 +416,7 @@ fn resume_in_pool(
         );
     }
     check_scenario_file(dir, &ck.scenario)?;
+    check_rules(dir, rules.as_deref()).map_err(refused)?;
     let (sim, status, schedule, series) = ck.into_parts();
     let traj_path = dir.join("trajectory.gsd");
     checkpoint::trajectory::truncate(&traj_path, schedule.frames, schedule.last_frame_step)
