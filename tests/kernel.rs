@@ -19,6 +19,22 @@ fn cedem(args: &[&str], env: &[(&str, &str)]) -> Output {
     c.output().expect("the cedem binary runs")
 }
 
+/// `cedem run scenarios/mixture.toml --out OUT --set run.duration=T` with
+/// `extra` arguments and the environment `env`.
+fn run_mixture(out: &Path, duration: &str, extra: &[&str], env: &[(&str, &str)]) -> Output {
+    let set = format!("run.duration={duration}");
+    let mut args = vec![
+        "run",
+        "scenarios/mixture.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        &set,
+    ];
+    args.extend_from_slice(extra);
+    cedem(&args, env)
+}
+
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("cedem-kernel-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -63,18 +79,7 @@ fn summary_json_records_the_kernel_and_a_forced_fetch_changes_no_bit() {
     for fetch in [None, Some("gathers"), Some("loads")] {
         let out = scratch(&format!("run-{}", fetch.unwrap_or("auto")));
         let env: Vec<(&str, &str)> = fetch.map(|f| ("CEDEM_FETCH", f)).into_iter().collect();
-        let o = cedem(
-            &[
-                "run",
-                "scenarios/mixture.toml",
-                "--out",
-                out.to_str().unwrap(),
-                "--set",
-                "run.duration=0.02",
-                "--quiet",
-            ],
-            &env,
-        );
+        let o = run_mixture(&out, "0.02", &["--quiet"], &env);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let s = json(&out.join("summary.json"));
         let k = &s["kernel"];
@@ -135,17 +140,7 @@ fn a_forced_level_the_cpu_lacks_exits_with_status_2() {
         return;
     };
     let out = scratch("forced");
-    let o = cedem(
-        &[
-            "run",
-            "scenarios/mixture.toml",
-            "--out",
-            out.to_str().unwrap(),
-            "--set",
-            "run.duration=0.01",
-        ],
-        &[("CEDEM_SIMD", lacking)],
-    );
+    let o = run_mixture(&out, "0.01", &[], &[("CEDEM_SIMD", lacking)]);
     assert_eq!(o.status.code(), Some(2), "{o:?}");
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(

@@ -224,6 +224,24 @@ fn options(
     }
 }
 
+/// The hook of `rules` on the simulation `view`, with `record` (the JSON
+/// text of `rules.json`).
+fn hook(
+    py: Python<'_>,
+    view: Py<PySimulation>,
+    rules: Vec<(Py<PyAny>, Option<f64>, String)>,
+    record: &str,
+) -> PyResult<PyRules> {
+    let rules = rules_of(py, rules, view.borrow(py).engine())?;
+    let record = serde_json::from_str(record).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok(PyRules {
+        rules,
+        view,
+        record,
+        error: None,
+    })
+}
+
 /// `cedem.run` with rules (see `cedem/__init__.py`): `rules` as
 /// `(function, every, name)`, `record` the JSON text of `rules.json`.
 #[pyfunction]
@@ -245,14 +263,7 @@ pub fn run_with_rules<'py>(
     let model = cedem::model::Model::from_scenario(&scenario);
     let engine = py.detach(|| Engine::from_state(scenario.clone(), model, tissue));
     let view = PySimulation::viewer(py, engine, threads)?;
-    let rules = rules_of(py, rules, view.borrow(py).engine())?;
-    let record = serde_json::from_str(record).map_err(|e| PyValueError::new_err(e.to_string()))?;
-    let hook = PyRules {
-        rules,
-        view,
-        record,
-        error: None,
-    };
+    let hook = hook(py, view, rules, record)?;
     let stop = Arc::new(AtomicBool::new(false));
     let opts = options(&out, threads, force, &stop);
     drive(py, hook, stop, out, move |h| {
@@ -285,14 +296,7 @@ pub fn resume<'py>(
     let ck = cedem::checkpoint::read(&out.join(cedem::checkpoint::FILE_NAME))
         .map_err(|e| PyValueError::new_err(format!("cannot resume {}: {e}", out.display())))?;
     let view = PySimulation::viewer(py, ck.simulation(), threads)?;
-    let rules = rules_of(py, rules, view.borrow(py).engine())?;
-    let record = serde_json::from_str(record).map_err(|e| PyValueError::new_err(e.to_string()))?;
-    let hook = PyRules {
-        rules,
-        view,
-        record,
-        error: None,
-    };
+    let hook = hook(py, view, rules, record)?;
     drive(py, hook, stop, out, move |h| {
         runner::resume_with(&opts, Some(h)).map_err(|e| e.to_string())
     })
