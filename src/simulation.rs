@@ -251,17 +251,17 @@ impl Simulation {
     /// (`null` where no entry point has resolved it), the force loop, and
     /// the fetch with the timings behind it.
     pub fn kernel(&self) -> serde_json::Value {
-        let how = forces::force_loop(
-            &self.model,
-            &self.neighbours,
-            self.tissue.n_beads(),
-            self.terms,
-        );
+        let how = self.force_loop();
         serde_json::json!({
             "simd": crate::simd::choice().map(|c| c.to_json()),
             "force_loop": how.name(),
             "fetch": self.fetch_choice().to_json(),
         })
+    }
+
+    /// The loop the next force evaluation takes ([`forces::force_loop_of`]).
+    pub fn force_loop(&self) -> ForceLoop {
+        forces::force_loop_of(&self.tissue, &self.model, &self.neighbours, self.terms)
     }
 
     /// The terms the force loop runs with: [`Simulation::terms`] with the
@@ -280,8 +280,7 @@ impl Simulation {
     /// copies of the force arrays, so that the state is left as it was.
     fn choose_fetch(&mut self) {
         let beads = self.tissue.n_beads();
-        let how = forces::force_loop(&self.model, &self.neighbours, beads, self.terms);
-        let lanes = how != ForceLoop::Bead;
+        let lanes = self.force_loop() != ForceLoop::Bead;
         if let Some(c) = self.fetch {
             let holds = match c.by {
                 FetchBy::NoLanes => !lanes,
@@ -679,12 +678,7 @@ impl Stepper for Simulation {
         &self.neighbours
     }
     fn force_loop(&self) -> ForceLoop {
-        forces::force_loop(
-            &self.model,
-            &self.neighbours,
-            self.tissue.n_beads(),
-            self.terms,
-        )
+        Simulation::force_loop(self)
     }
 }
 

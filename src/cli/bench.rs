@@ -108,8 +108,7 @@ impl Bench<'_> {
 /// for the lane loops, how they fetch scattered values).
 fn force_loop(sim: &cedem::simulation::Simulation) -> String {
     use cedem::forces::ForceLoop;
-    let how =
-        cedem::forces::force_loop(&sim.model, &sim.neighbours, sim.tissue.n_beads(), sim.terms);
+    let how = sim.force_loop();
     match how {
         ForceLoop::Bead => how.name().into(),
         _ => format!("{}, {}", how.name(), sim.fetch_choice().fetch.name()),

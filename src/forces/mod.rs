@@ -132,6 +132,33 @@ pub fn force_loop(model: &Model, nl: &NeighbourList, beads: usize, terms: Terms)
     }
 }
 
+/// The loop [`compute`] takes for `tissue`: [`force_loop`], but bead by
+/// bead while some cell has a stiffness of its own
+/// (`Cell::stiffness_factor`), since the lane loops read each type's.
+pub fn force_loop_of(
+    tissue: &Tissue,
+    model: &Model,
+    nl: &NeighbourList,
+    terms: Terms,
+) -> ForceLoop {
+    loop_for(&tissue.cells, model, nl, tissue.n_beads(), terms)
+}
+
+/// [`force_loop_of`] from the cells and the bead count.
+fn loop_for(
+    cells: &[crate::tissue::Cell],
+    model: &Model,
+    nl: &NeighbourList,
+    beads: usize,
+    terms: Terms,
+) -> ForceLoop {
+    if cells.iter().any(|c| c.stiffness_factor != 1.0) {
+        ForceLoop::Bead
+    } else {
+        force_loop(model, nl, beads, terms)
+    }
+}
+
 /// Whether a force evaluation writes the contact forces
 /// ([`Tissue::contact`]), which only measurements, outputs and checkpoints
 /// read. The forces and velocities are the same bits either way.
@@ -378,13 +405,7 @@ fn kernel(
     // by bead.
     #[cfg(target_arch = "x86_64")]
     let (list, count, stride) = nl.rows();
-    // The lane loops take each type's stiffness: a cell with its own
-    // (`Cell::stiffness_factor`) sends the evaluation bead by bead.
-    let how = if cells.iter().any(|c| c.stiffness_factor != 1.0) {
-        ForceLoop::Bead
-    } else {
-        force_loop(model, nl, pos.len(), terms)
-    };
+    let how = loop_for(cells, model, nl, pos.len(), terms);
     let (wide_ok, four_ok) = (how == ForceLoop::Eight, how == ForceLoop::Four);
     // The tables as the lanes read them, once per call (`base` is called
     // for each pass).
