@@ -162,6 +162,27 @@ fn rules_of(
         .collect()
 }
 
+/// The exception of a run that did not start or finish: a directory that
+/// holds a run is `FileExistsError`, the rest (another process holds the
+/// directory, an output cannot be written) `OSError`. A bad scenario is
+/// refused before, by `load` (`ValueError`).
+fn run_error(e: runner::RunError) -> PyErr {
+    match e {
+        runner::RunError::Exists(m) => PyFileExistsError::new_err(m),
+        runner::RunError::Refused(m) => PyOSError::new_err(m),
+        runner::RunError::Failed(m) => PyOSError::new_err(m),
+    }
+}
+
+/// The exception of a resume that did not continue: a refused directory,
+/// checkpoint, rules or scenario file is `ValueError`, the rest `OSError`.
+fn resume_error(e: runner::ResumeError) -> PyErr {
+    match e {
+        runner::ResumeError::Failed(m) => PyOSError::new_err(m),
+        e => PyValueError::new_err(e.to_string()),
+    }
+}
+
 /// Runs `go` (a run or a resume with `hook`) in its own thread, stopping it
 /// at a checkpoint on Ctrl-C, and turns its report into the summary or the
 /// exception: a rule's own, with its traceback.
@@ -173,7 +194,7 @@ fn drive<'py, F>(
     go: F,
 ) -> PyResult<Bound<'py, PyAny>>
 where
-    F: FnOnce(&mut PyRules) -> Result<Report, String> + Send + 'static,
+    F: FnOnce(&mut PyRules) -> PyResult<Report> + Send + 'static,
 {
     let worker = std::thread::spawn(move || {
         let r = go(&mut hook);
@@ -184,16 +205,7 @@ where
     if let Some(e) = rule_error {
         return Err(e);
     }
-    let report = result.map_err(|e| {
-        if e.contains("already holds a run") {
-            PyFileExistsError::new_err(e)
-        } else if e.contains("rules") || e.contains("cannot resume") || e.contains("no checkpoint")
-        {
-            PyValueError::new_err(e)
-        } else {
-            PyOSError::new_err(e)
-        }
-    })?;
+    let report = result?;
     if let Some(e) = interrupted {
         return Err(e);
     }
@@ -267,7 +279,7 @@ pub fn run_with_rules<'py>(
     let stop = Arc::new(AtomicBool::new(false));
     let opts = options(&out, threads, force, &stop);
     drive(py, hook, stop, out, move |h| {
-        runner::run_with(scenario, &opts, Some(h)).map_err(|e| e.to_string())
+        runner::run_with(scenario, &opts, Some(h)).map_err(run_error)
     })
 }
 
@@ -298,6 +310,6 @@ pub fn resume<'py>(
     let view = PySimulation::viewer(py, ck.simulation(), threads)?;
     let hook = hook(py, view, rules, record)?;
     drive(py, hook, stop, out, move |h| {
-        runner::resume_with(&opts, Some(h)).map_err(|e| e.to_string())
+        runner::resume_with(&opts, Some(h)).map_err(resume_error)
     })
 }
