@@ -276,8 +276,21 @@ impl PySimulation {
         Ok(Some(list))
     }
 
+    /// The list and forces of the cells changed since they were last
+    /// computed, for a read that needs them. Only inside a rule is there
+    /// any to do (an edit elsewhere rebuilds them at once): the first such
+    /// read of a rule point, or the first after an edit, rebuilds them
+    /// ([`Engine::refresh_changes`]), so a rule that reads none pays none.
+    fn fresh(&mut self, py: Python<'_>) {
+        if self.sim.refresh_due() {
+            let (sim, pool) = (&mut self.sim, &self.pool);
+            py.detach(|| pool.install(|| sim.refresh_changes()));
+        }
+    }
+
     /// Measures the present state (MODEL.md §8), without the interpreter.
-    fn measure(&self, py: Python<'_>) -> Frame {
+    fn measure(&mut self, py: Python<'_>) -> Frame {
+        self.fresh(py);
         let (sim, pool) = (&self.sim, &self.pool);
         py.detach(|| {
             pool.install(|| {
@@ -465,13 +478,15 @@ impl PySimulation {
 
     /// Total force on each bead from the last force evaluation [force],
     /// an ``(N, 2)`` float64 array.
-    fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+    fn forces<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        self.fresh(py);
         xy_array(py, self.sim.tissue.force.iter().map(|p| p.to_array()))
     }
 
     /// Contact force on each bead from other cells (repulsion, adhesion,
     /// friction) [force], an ``(N, 2)`` float64 array.
-    fn contact_forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+    fn contact_forces<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        self.fresh(py);
         xy_array(py, self.sim.tissue.contact.iter().map(|p| p.to_array()))
     }
 
@@ -517,7 +532,7 @@ impl PySimulation {
     ///   (docs/extending.md)
     ///
     /// The user columns are in :attr:`cell_data`.
-    fn cells<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    fn cells<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let frame = self.measure(py);
         let c = &frame.cells;
         let d = PyDict::new(py);
@@ -582,7 +597,7 @@ impl PySimulation {
     /// ``divisions``, ``failed_divisions``, ``deaths``, ``max_bond``
     /// [length], ``neighbour_rebuilds`` and ``checksum`` (hex, of the bits of
     /// positions, velocities and cells).
-    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    fn summary<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let frame = self.measure(py);
         let s = cedem::run::runner::state_summary(&self.sim, &frame);
         json_to_py(py, &serde_json::Value::Object(s))

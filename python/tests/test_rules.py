@@ -72,6 +72,49 @@ def test_a_python_death_rule_gives_the_bits_of_the_built_in_one(tmp_path):
     assert header.endswith(",pressure_factor,stiffness_factor,user_below_since")
 
 
+def test_a_rule_reads_the_forces_of_the_cells_the_check_just_made():
+    # The list and forces of new cells wait for the first read that needs
+    # them: forces(), contact_forces() and cells() must see every ring.
+    seen = []
+
+    def look(sim):
+        before = sim.n_cells
+        forces = sim.forces()
+        seen.append((before, len(forces), int(np.sum(np.all(forces == 0.0, axis=1)))))
+        assert len(sim.cells()["id"]) == before
+        assert len(sim.contact_forces()) == sim.n_beads
+
+    sim = cedem.Simulation.from_file(INCLUSION, overrides={"domain.size": [7, 7], "initial.inclusion_radius": 1.5})
+    sim.add_rule(look)
+    sim.run(0.2)
+    counts = [n for n, _, _ in seen]
+    assert counts[-1] > counts[0], "cells divided at the checks"
+    assert all(beads == sim.n_beads or beads > 0 for _, beads, _ in seen)
+    # A new bead's force is 0 until the list and forces are computed for it.
+    assert all(zero == 0 for _, _, zero in seen), seen
+    # Reading forces in a rule changes no bit.
+    plain = cedem.Simulation.from_file(INCLUSION, overrides={"domain.size": [7, 7], "initial.inclusion_radius": 1.5})
+    plain.run(0.2)
+    assert plain.checksum() == sim.checksum()
+
+
+def test_the_rule_benchmark_runs_and_each_python_death_rule_gives_the_built_in_bits():
+    r = subprocess.run(
+        [sys.executable, str(REPO / "bench" / "rules.py"), "--rounds", "1", "--duration", "0.3",
+         "--death-area", "0.5", "--death-duration", "0.06"],
+        capture_output=True, text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    rows = {line[:18].strip(): line for line in r.stdout.splitlines()[1:]}
+    checksum = {k: v.split("checksum ")[1].split()[0] for k, v in rows.items()}
+    deaths = {k: int(v.split("deaths ")[1]) for k, v in rows.items()}
+    assert deaths["[death] built in"] > 0, r.stdout
+    assert checksum["empty rule"] == checksum["no rule"], r.stdout
+    for rule in ("death rule", "on cells()"):
+        assert checksum[rule] == checksum["[death] built in"], r.stdout
+        assert deaths[rule] == deaths["[death] built in"], r.stdout
+
+
 def lognormal(sim):
     """Newborn cells draw a log-normal pressure factor (a stateful rule with
     randomness: ``cell_data`` and ``sim.rng``)."""

@@ -325,7 +325,12 @@ mod tests {
         fn due(&self, step: u64) -> bool {
             step.is_multiple_of(self.every)
         }
-        fn call(&mut self, _: &mut Simulation) -> Result<(), String> {
+        fn call(&mut self, sim: &mut Simulation) -> Result<(), String> {
+            // Every other call reads forces (the changed cells' list and
+            // forces are computed for it), the others read nothing.
+            if self.calls % 2 == 1 {
+                sim.refresh_changes();
+            }
             self.calls += 1;
             Ok(())
         }

@@ -21,7 +21,10 @@ pub trait Rules: Send {
     /// Whether some rule is due at the end of step `step`.
     fn due(&self, step: u64) -> bool;
     /// Calls the rules due at the end of step `sim.tissue.step`, which may
-    /// change the cells ([`crate::run::edit`]). An error stops the run with a
+    /// change the cells ([`crate::run::edit`]). The cells that the division
+    /// check or an edit changed have no list and forces yet: a rule that
+    /// reads forces calls [`Simulation::refresh_changes`] first (a rule that
+    /// reads none then costs no rebuild). An error stops the run with a
     /// checkpoint of the state as the rules left it.
     fn call(&mut self, sim: &mut Simulation) -> Result<(), String>;
 }
@@ -82,8 +85,6 @@ pub fn act_at_point(sim: &mut Simulation, point: Point, rules: Option<&mut dyn R
     if point.rules
         && let Some(r) = rules
     {
-        // The rules read the new cells' forces, not yet in spatial order.
-        sim.refresh_changes();
         acted.rule_error = r.call(sim).err();
     }
     acted.changed = sim.apply_changes();

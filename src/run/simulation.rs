@@ -579,12 +579,18 @@ impl Simulation {
         self.refreshed = false;
     }
 
+    /// Whether cells changed since the list and forces were last computed
+    /// ([`Simulation::refresh_changes`] has work to do).
+    pub fn refresh_due(&self) -> bool {
+        self.changed_from.is_some() && !self.refreshed
+    }
+
     /// Gives the changed cells their list and forces (and contact forces)
     /// for reading, without putting them in order or folding them into the
     /// box (the order is taken from the centroids as they are): the state
     /// that [`Simulation::apply_changes`] then completes.
     pub fn refresh_changes(&mut self) {
-        if self.changed_from.is_some() && !self.refreshed {
+        if self.refresh_due() {
             self.refresh_folding(false);
             self.refreshed = true;
         }
