@@ -23,7 +23,8 @@ that variant (which the machine's drift between rounds moves less).
 one thread under ``valgrind --tool=callgrind`` (minutes a variant for the
 whole mixture; ``--jobs`` at once), less those of loading the scenario
 (a run of duration 0), which no rule changes: a count that a shared,
-noisy machine does not move. ``--only NAME`` runs one variant once, on
+noisy machine does not move (with the lane loops' fetch fixed to loads,
+``CEDEM_FETCH``, which the run would otherwise choose by timing). ``--only NAME`` runs one variant once, on
 ``--threads``, and prints its checksum and deaths (what ``--instructions``
 runs).
 """
@@ -110,7 +111,9 @@ def instructions(name, duration):
            sys.executable, __file__, "--only", name, "--duration", str(duration), "--threads", "1",
            "--death-area", str(DEATH["area"]), "--death-duration", str(DEATH["duration"])]
     # numpy's BLAS threads start with the interpreter; one is enough here.
-    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    # The lane loops' fetch is otherwise chosen by timing (the same bits
+    # either way), which under callgrind would pick one or the other.
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", CEDEM_FETCH="loads")
     p = subprocess.run(cmd, capture_output=True, text=True, env=env)
     refs = re.search(r"I\s+refs:\s+([\d,]+)", p.stderr)
     if p.returncode != 0 or not refs:
