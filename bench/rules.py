@@ -44,35 +44,44 @@ import numpy as np
 import cedem
 
 SCENARIO = str(Path(__file__).resolve().parents[1] / "scenarios" / "mixture.toml")
-# The mixture's [death] threshold [length²] and duration [time]
-# (--death-area, --death-duration), for the built-in rule and its copy.
-DEATH = {"area": 0.2, "duration": 0.5}
+# The mixture's parameters: the [death] threshold [length²] and duration
+# [time] of the built-in rule and its copy (--death-area, --death-duration
+# change both), and the division interval [time] (the rule points).
+MIXTURE = cedem.Simulation.from_file(SCENARIO).parameters()
+DEATH = {k: MIXTURE["death"][k] for k in ("area", "duration")}
+
+
+def division_checks(duration):
+    """The division checks (and rule points) of a run of `duration`."""
+    return round(duration / MIXTURE["division"]["interval"])
 
 
 def nothing(sim):
     sim.time
 
 
-def death(sim):
-    ids, area = sim.ids(), sim.areas()
-    below = area < DEATH["area"]
-    since = sim.cell_data["below_since"] if "below_since" in sim.cell_data else np.full(len(below), np.nan)
-    since = np.where(below, np.where(np.isnan(since), sim.time, since), np.nan)
-    sim.cell_data["below_since"] = since
-    dead = below & (sim.time - since >= DEATH["duration"] - 1e-12)
-    if dead.any():
-        sim.remove_cells(ids[dead])
+def death_rule(ids_and_areas):
+    """The built-in [death] rule in Python, on the ids and areas that
+    `ids_and_areas(sim)` reads: a cell below DEATH["area"] for
+    DEATH["duration"] is removed, its clock in cell_data["below_since"]."""
+
+    def death(sim):
+        ids, area = ids_and_areas(sim)
+        below = area < DEATH["area"]
+        since = sim.cell_data["below_since"] if "below_since" in sim.cell_data else np.full(len(below), np.nan)
+        since = np.where(below, np.where(np.isnan(since), sim.time, since), np.nan)
+        sim.cell_data["below_since"] = since
+        dead = below & (sim.time - since >= DEATH["duration"] - 1e-12)
+        if dead.any():
+            sim.remove_cells(ids[dead])
+
+    return death
 
 
-def death_measured(sim):
+def measured(sim):
+    """Ids and areas from sim.cells(), which measures everything."""
     c = sim.cells()
-    below = c["area"] < DEATH["area"]
-    since = sim.cell_data["below_since"] if "below_since" in sim.cell_data else np.full(len(below), np.nan)
-    since = np.where(below, np.where(np.isnan(since), sim.time, since), np.nan)
-    sim.cell_data["below_since"] = since
-    dead = below & (sim.time - since >= DEATH["duration"] - 1e-12)
-    if dead.any():
-        sim.remove_cells(c["id"][dead])
+    return c["id"], c["area"]
 
 
 # Each variant: its rule, whether the built-in [death] is on, and the variant
@@ -81,8 +90,8 @@ VARIANTS = {
     "none": (None, False, "none"),
     "empty": (nothing, False, "none"),
     "builtin": (None, True, "builtin"),
-    "death": (death, False, "builtin"),
-    "cells": (death_measured, False, "builtin"),
+    "death": (death_rule(lambda sim: (sim.ids(), sim.areas())), False, "builtin"),
+    "cells": (death_rule(measured), False, "builtin"),
 }
 LABELS = {
     "none": "no rule",
@@ -123,7 +132,7 @@ def instructions(name, duration):
 
 
 def count(a):
-    checks = round(a.duration / 0.03)
+    checks = division_checks(a.duration)
     jobs = {"load": ("none", 0.0), **{name: (name, a.duration) for name in VARIANTS}}
     with ThreadPoolExecutor(a.jobs) as pool:
         done = dict(zip(jobs, pool.map(lambda j: instructions(*j), jobs.values())))
@@ -144,7 +153,7 @@ def timed(a):
         for name in VARIANTS:
             t, sums[name], deaths[name] = one(name, a.duration, a.threads)
             times[name].append(t)
-    checks = round(a.duration / 0.03)
+    checks = division_checks(a.duration)
     print(f"mixture, {a.duration} time units ({checks} division checks), {a.threads} threads, "
           f"median of {a.rounds}:")
     for name, ts in times.items():

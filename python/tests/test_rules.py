@@ -4,6 +4,7 @@ its rules, a rule that raises, and the four examples of examples/rule_*.py."""
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -80,18 +81,18 @@ def test_a_rule_reads_the_forces_of_the_cells_the_check_just_made():
     def look(sim):
         before = sim.n_cells
         forces = sim.forces()
-        seen.append((before, len(forces), int(np.sum(np.all(forces == 0.0, axis=1)))))
+        seen.append((before, int(np.sum(np.all(forces == 0.0, axis=1)))))
+        assert len(forces) == sim.n_beads
         assert len(sim.cells()["id"]) == before
         assert len(sim.contact_forces()) == sim.n_beads
 
     sim = cedem.Simulation.from_file(INCLUSION, overrides={"domain.size": [7, 7], "initial.inclusion_radius": 1.5})
     sim.add_rule(look)
     sim.run(0.2)
-    counts = [n for n, _, _ in seen]
+    counts = [n for n, _ in seen]
     assert counts[-1] > counts[0], "cells divided at the checks"
-    assert all(beads == sim.n_beads or beads > 0 for _, beads, _ in seen)
     # A new bead's force is 0 until the list and forces are computed for it.
-    assert all(zero == 0 for _, _, zero in seen), seen
+    assert all(zero == 0 for _, zero in seen), seen
     # Reading forces in a rule changes no bit.
     plain = cedem.Simulation.from_file(INCLUSION, overrides={"domain.size": [7, 7], "initial.inclusion_radius": 1.5})
     plain.run(0.2)
@@ -105,7 +106,8 @@ def test_the_rule_benchmark_runs_and_each_python_death_rule_gives_the_built_in_b
         capture_output=True, text=True,
     )
     assert r.returncode == 0, r.stderr
-    rows = {line[:18].strip(): line for line in r.stdout.splitlines()[1:]}
+    # "  <variant>  <seconds> s  (...)  checksum <hex>  deaths <n>"
+    rows = {re.match(r"\s*(.+?)\s+[\d.]+ s\s", line).group(1): line for line in r.stdout.splitlines()[1:]}
     checksum = {k: v.split("checksum ")[1].split()[0] for k, v in rows.items()}
     deaths = {k: int(v.split("deaths ")[1]) for k, v in rows.items()}
     assert deaths["[death] built in"] > 0, r.stdout

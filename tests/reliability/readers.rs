@@ -64,12 +64,7 @@ fn the_readers_take_the_whole_frames_of_a_cut_trajectory() {
     // Cut inside the frames' data, at 60% of its end (the file's index may
     // lie after it, and take more room as frames hold more chunks).
     let data_end = (0..all)
-        .flat_map(|f| {
-            r.chunks(f)
-                .iter()
-                .map(|e| e.location + e.bytes())
-                .collect::<Vec<_>>()
-        })
+        .filter_map(|f| r.chunks(f).iter().map(|e| e.location + e.bytes()).max())
         .max()
         .unwrap() as usize;
     let cut = data_end * 6 / 10;
